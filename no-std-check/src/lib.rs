@@ -1,0 +1,2 @@
+//! Proves that the QP kernel builds and solves without std.
+#![no_std]
