@@ -5,7 +5,16 @@
 //! condensed QP that the generated solvers solve at fixed size.
 #![allow(non_snake_case)]
 
+pub mod condensed;
 pub mod error;
+pub mod exchange;
+pub mod formulation;
+pub mod horizon;
+pub mod model;
+pub mod params;
+pub mod random;
+pub mod reference;
+pub mod sizes;
 pub mod spec;
 pub mod validate;
 
