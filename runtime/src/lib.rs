@@ -5,6 +5,7 @@
 #![allow(non_snake_case)]
 
 pub mod joint_control;
+pub mod linalg;
 pub mod mpc;
 pub mod qp;
 #[cfg(feature = "std")]
