@@ -1,1 +1,140 @@
-//! (in progress)
+//! Dense QP kernel: a dual active-set method of the Goldfarb-Idnani family.
+//!
+//! Solves
+//!
+//! ```text
+//! minimize 1/2 x'Hx + f'x   subject to   lb <= x <= ub,   l <= Ax <= u
+//! ```
+//!
+//! with H symmetric positive definite (only its lower triangle is read), A dense row-major.
+//! A side with |v| >= 1e20 is infinite; `l = u` (or `lb = ub`) is an equality, which stays in
+//! the working set. Per solve: one Cholesky factorization H = LL', then J = L^-T; the active
+//! normals N are kept as J'N = [R; 0] (R upper triangular), updated by Givens rotations in
+//! O(n^2) per working-set change. Bounds use their unit normals (a row of J) instead of dense
+//! rows. A linearly dependent new normal makes a pure dual ("partial") step that drops a
+//! constraint, or proves infeasibility.
+//!
+//! # Multipliers (sign convention)
+//!
+//! With row multipliers `y` and bound multipliers `z` the KKT conditions are
+//!
+//! ```text
+//! Hx + f + A'y + z = 0,
+//! y_i < 0 only if a_i'x = l_i,  y_i > 0 only if a_i'x = u_i  (same for z_j with lb_j, ub_j),
+//! ```
+//!
+//! i.e. a positive multiplier pushes against an upper side, a negative one against a lower
+//! side (the OSQP / qpsolvers convention).
+//!
+//! # Storage
+//!
+//! One implementation runs at fixed sizes ([`ArrayStorage`], arrays whose sizes are const
+//! generics: what generated code instantiates) and at run-time sizes ([`VecStorage`], std
+//! only). The problem data lives in the storage and is filled in place through
+//! [`QpSolver::data_mut`]; nothing allocates after construction.
+
+mod linalg;
+mod settings;
+mod solver;
+mod storage;
+
+pub use settings::{Settings, SettingsBuilder};
+pub use solver::QpSolver;
+#[cfg(feature = "std")]
+pub use storage::VecStorage;
+pub use storage::{ArrayStorage, QpData, QpDataRef, Storage, Work};
+
+/// Magnitude from which a bound counts as infinite.
+pub const INFINITY: f64 = 1e20;
+
+/// A constraint of the problem: a simple bound on `x[i]` or row `i` of `l <= Ax <= u`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Constraint {
+    Bound(usize),
+    Row(usize),
+}
+
+/// Which side of a two-sided constraint is active (an equality is reported as `Lower`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Lower,
+    Upper,
+}
+
+/// One member of the working set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Active {
+    pub constraint: Constraint,
+    pub side: Side,
+}
+
+/// What is wrong with the problem data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputError {
+    /// `H[row][col]` (lower triangle) is NaN or infinite.
+    NonFiniteHessian { row: usize, col: usize },
+    /// `f[i]` is NaN or infinite.
+    NonFiniteLinear(usize),
+    /// `A[row][col]` is NaN or infinite.
+    NonFiniteRow { row: usize, col: usize },
+    /// A side of the constraint is NaN.
+    NanBound(Constraint),
+    /// Lower side above upper side, or an equality at infinity.
+    CrossedBounds(Constraint),
+}
+
+/// Outcome of a solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// No solve has run yet.
+    Unsolved,
+    /// x is optimal within the tolerances of [`Settings`].
+    Solved,
+    /// No x satisfies the constraints: `blocking` could not be added to the working set, and
+    /// the working set left in the solver ([`QpSolver::working_set`]) with `blocking`
+    /// certifies it (blocking's normal is a combination of the working normals with
+    /// multipliers of the wrong sign). A zero row with `0` outside `[l, u]` has an empty
+    /// certificate.
+    PrimalInfeasible { blocking: Active },
+    /// The iteration cap was reached; x is the last (dual feasible, primal infeasible) iterate.
+    MaxIterations,
+    /// H has a clearly negative pivot: the problem is not convex.
+    NotConvex,
+    /// H is numerically singular (or a factorization lost accuracy).
+    NumericalError,
+    /// The data contain NaN / infinite entries where not allowed, or crossed bounds.
+    InvalidInput(InputError),
+}
+
+impl Status {
+    /// The exchange-format name: solved, infeasible, max_iterations, numerical_error,
+    /// invalid_input (non-convex H is reported as numerical_error).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Unsolved => "unsolved",
+            Status::Solved => "solved",
+            Status::PrimalInfeasible { .. } => "infeasible",
+            Status::MaxIterations => "max_iterations",
+            Status::NotConvex | Status::NumericalError => "numerical_error",
+            Status::InvalidInput(_) => "invalid_input",
+        }
+    }
+}
+
+/// Errors of setting up a solver (sizes and settings); solve-time problems are a [`Status`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    /// A buffer has the wrong length.
+    #[error("{name}: has {got} entries, expected {expected}")]
+    Length {
+        name: &'static str,
+        got: usize,
+        expected: usize,
+    },
+    /// A setting is out of range.
+    #[error("setting {name}: {message}")]
+    Setting {
+        name: &'static str,
+        message: &'static str,
+    },
+}

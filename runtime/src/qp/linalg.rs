@@ -1,0 +1,151 @@
+//! Dense kernels of the QP solver on row-major slices (lengths checked by the caller).
+
+/// Dot product with four accumulators (vectorizes).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
+}
+
+/// y += alpha x.
+#[inline]
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// Applies the rotation [c s; -s c] to the pair (a, b) elementwise.
+#[inline]
+pub(crate) fn rotate(c: f64, s: f64, a: &mut [f64], b: &mut [f64]) {
+    for (ai, bi) in a.iter_mut().zip(b.iter_mut()) {
+        let (x, y) = (*ai, *bi);
+        *ai = c * x + s * y;
+        *bi = c * y - s * x;
+    }
+}
+
+/// Rows j and j+1 of an n-column row-major matrix, mutably.
+#[inline]
+pub(crate) fn two_rows(mat: &mut [f64], n: usize, j: usize) -> (&mut [f64], &mut [f64]) {
+    let (a, b) = mat[j * n..(j + 2) * n].split_at_mut(n);
+    (a, b)
+}
+
+/// Outcome of the factorization.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Factor {
+    Ok,
+    NotConvex,
+    Singular,
+}
+
+/// L^-1 of H = LL' into `out` (row-major, lower triangle; the upper part zeroed), reading the
+/// lower triangle of H. `tmp` has length n.
+pub(crate) fn cholesky_inverse(
+    H: &[f64],
+    n: usize,
+    out: &mut [f64],
+    tmp: &mut [f64],
+    pivot_tol: f64,
+) -> Factor {
+    // Cholesky, row by row: L[i][j] = (H[i][j] - L[i][..j] . L[j][..j]) / L[j][j].
+    for i in 0..n {
+        for j in 0..=i {
+            let (done, row_i) = out.split_at_mut(i * n);
+            let li = &mut row_i[..n];
+            let lj: &[f64] = if j < i {
+                &done[j * n..j * n + j]
+            } else {
+                &li[..j]
+            };
+            let s = H[i * n + j] - dot(&li[..j], lj);
+            if j < i {
+                li[j] = s / done[j * n + j];
+            } else {
+                let hii = H[i * n + i];
+                if s <= pivot_tol * hii.abs() || s.is_nan() {
+                    return if s < -pivot_tol * hii.abs().max(f64::MIN_POSITIVE) || hii < 0.0 {
+                        Factor::NotConvex
+                    } else {
+                        Factor::Singular
+                    };
+                }
+                li[i] = s.sqrt();
+            }
+        }
+        for v in &mut out[i * n + i + 1..(i + 1) * n] {
+            *v = 0.0;
+        }
+    }
+    // In-place inverse, row by row: Linv[i][..i] = -(sum_k L[i][k] Linv[k][..=k]) / L[i][i].
+    for i in 0..n {
+        let t = &mut tmp[..i];
+        t.fill(0.0);
+        let (done, row_i) = out.split_at_mut(i * n);
+        for k in 0..i {
+            let lik = row_i[k];
+            if lik != 0.0 {
+                axpy(lik, &done[k * n..k * n + k + 1], &mut t[..k + 1]);
+            }
+        }
+        let inv = 1.0 / row_i[i];
+        for (o, v) in row_i[..i].iter_mut().zip(t.iter()) {
+            *o = -inv * v;
+        }
+        row_i[i] = inv;
+    }
+    Factor::Ok
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_factor_times_h_is_identity() {
+        // H = [4 2 0; 2 5 1; 0 1 3]: Linv H Linv' = I.
+        let H = [4.0, 2.0, 0.0, 2.0, 5.0, 1.0, 0.0, 1.0, 3.0];
+        let mut Li = [0.0; 9];
+        let mut tmp = [0.0; 3];
+        assert_eq!(
+            cholesky_inverse(&H, 3, &mut Li, &mut tmp, 1e-14),
+            Factor::Ok
+        );
+        for i in 0..3 {
+            for j in 0..3 {
+                let mut s = 0.0;
+                for k in 0..3 {
+                    for l in 0..3 {
+                        s += Li[i * 3 + k] * H[k * 3 + l] * Li[j * 3 + l];
+                    }
+                }
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((s - e).abs() < 1e-14, "{i} {j} {s}");
+            }
+        }
+        let indefinite = [1.0, 2.0, 2.0, 1.0];
+        assert_eq!(
+            cholesky_inverse(&indefinite, 2, &mut Li[..4], &mut tmp, 1e-14),
+            Factor::NotConvex
+        );
+        let singular = [1.0, 1.0, 1.0, 1.0];
+        assert_eq!(
+            cholesky_inverse(&singular, 2, &mut Li[..4], &mut tmp, 1e-14),
+            Factor::Singular
+        );
+    }
+}

@@ -1,0 +1,787 @@
+//! The Goldfarb-Idnani dual active-set iteration over a [`Storage`].
+//!
+//! Invariant between working-set changes: x minimizes the objective subject to the working
+//! constraints held as equalities, with multipliers `uact >= 0` on working inequalities.
+//! Constraints are written `s * c'x >= s * b` with `s = +1` for a lower side (`b = lo`) and
+//! `s = -1` for an upper side (`b = hi`); `J'N = [R; 0]` with `J = L^-T Q` (`Jt` holds J'
+//! row-major, so rows of Jt are the columns of J) and R upper triangular, stored by columns.
+
+use super::linalg::{Factor, axpy, cholesky_inverse, dot, rotate, two_rows};
+use super::storage::{QpData, QpDataRef, Storage, Work};
+use super::{Active, Constraint, INFINITY, InputError, Settings, SetupError, Side, Status};
+
+/// The dense QP solver over a storage `S` (see the module docs of [`super`]).
+#[derive(Debug)]
+pub struct QpSolver<S: Storage> {
+    storage: S,
+    settings: Settings,
+    n: usize,
+    m: usize,
+    /// Working-set size.
+    q: usize,
+    iterations: usize,
+    status: Status,
+    objective: f64,
+}
+
+impl<S: Storage> QpSolver<S> {
+    /// Checks the storage's buffer lengths once; afterwards no operation allocates or can
+    /// index out of bounds.
+    pub fn new(mut storage: S, settings: Settings) -> Result<Self, SetupError> {
+        let (n, m) = (storage.n(), storage.m());
+        {
+            let (data, w) = storage.parts();
+            let checks: [(&'static str, usize, usize); 24] = [
+                ("H", data.H.len(), n * n),
+                ("f", data.f.len(), n),
+                ("lb", data.lb.len(), n),
+                ("ub", data.ub.len(), n),
+                ("A", data.A.len(), m * n),
+                ("l", data.l.len(), m),
+                ("u", data.u.len(), m),
+                ("Jt", w.Jt.len(), n * n),
+                ("R", w.R.len(), n * n),
+                ("x", w.x.len(), n),
+                ("d", w.d.len(), n),
+                ("z", w.z.len(), n),
+                ("r", w.r.len(), n),
+                ("uact", w.uact.len(), n),
+                ("zb", w.zb.len(), n),
+                ("act_id", w.act_id.len(), n),
+                ("act_side", w.act_side.len(), n),
+                ("warm_id", w.warm_id.len(), n),
+                ("warm_side", w.warm_side.len(), n),
+                ("bstate", w.bstate.len(), n),
+                ("Ax", w.Ax.len(), m),
+                ("rnorm", w.rnorm.len(), m),
+                ("y", w.y.len(), m),
+                ("rstate", w.rstate.len(), m),
+            ];
+            for (name, got, expected) in checks {
+                if got != expected {
+                    return Err(SetupError::Length {
+                        name,
+                        got,
+                        expected,
+                    });
+                }
+            }
+        }
+        Ok(QpSolver {
+            storage,
+            settings,
+            n,
+            m,
+            q: 0,
+            iterations: 0,
+            status: Status::Unsolved,
+            objective: f64::NAN,
+        })
+    }
+
+    /// Number of variables.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Number of rows of A.
+    pub fn m(&self) -> usize {
+        self.m
+    }
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    pub fn settings_mut(&mut self) -> &mut Settings {
+        &mut self.settings
+    }
+
+    /// The problem data, to fill in place before [`Self::solve`].
+    pub fn data_mut(&mut self) -> QpData<'_> {
+        self.storage.parts().0
+    }
+    pub fn data(&self) -> QpDataRef<'_> {
+        self.storage.data()
+    }
+
+    /// Copies dense row-major data in (checking lengths): a convenience for tests and files.
+    pub fn load(
+        &mut self,
+        H: &[f64],
+        f: &[f64],
+        lb: &[f64],
+        ub: &[f64],
+        A: &[f64],
+        l: &[f64],
+        u: &[f64],
+    ) -> Result<(), SetupError> {
+        let (n, m) = (self.n, self.m);
+        for (name, got, expected) in [
+            ("H", H.len(), n * n),
+            ("f", f.len(), n),
+            ("lb", lb.len(), n),
+            ("ub", ub.len(), n),
+            ("A", A.len(), m * n),
+            ("l", l.len(), m),
+            ("u", u.len(), m),
+        ] {
+            if got != expected {
+                return Err(SetupError::Length {
+                    name,
+                    got,
+                    expected,
+                });
+            }
+        }
+        let d = self.data_mut();
+        d.H.copy_from_slice(H);
+        d.f.copy_from_slice(f);
+        d.lb.copy_from_slice(lb);
+        d.ub.copy_from_slice(ub);
+        d.A.copy_from_slice(A);
+        d.l.copy_from_slice(l);
+        d.u.copy_from_slice(u);
+        Ok(())
+    }
+
+    /// Status of the last solve.
+    pub fn status(&self) -> Status {
+        self.status
+    }
+    /// Working-set changes of the last solve.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+    /// 1/2 x'Hx + f'x at [`Self::x`] (NaN before a solve or after invalid input).
+    pub fn objective(&self) -> f64 {
+        self.objective
+    }
+    /// The last iterate (the solution if solved).
+    pub fn x(&self) -> &[f64] {
+        self.storage.work().x
+    }
+    /// Row multipliers y (sign convention in the module docs of [`super`]).
+    pub fn row_duals(&self) -> &[f64] {
+        self.storage.work().y
+    }
+    /// Bound multipliers z (sign convention in the module docs of [`super`]).
+    pub fn bound_duals(&self) -> &[f64] {
+        self.storage.work().zb
+    }
+
+    /// The working set of the last solve: where [`Self::solve_warm`] starts next time.
+    pub fn working_set(&self) -> impl Iterator<Item = Active> + '_ {
+        let w = self.storage.work();
+        let n = self.n;
+        w.act_id[..self.q]
+            .iter()
+            .zip(&w.act_side[..self.q])
+            .map(move |(&c, &s)| Active {
+                constraint: if c < n {
+                    Constraint::Bound(c)
+                } else {
+                    Constraint::Row(c - n)
+                },
+                side: if s > 0 { Side::Lower } else { Side::Upper },
+            })
+    }
+
+    /// Replaces the stored working set (the start of the next [`Self::solve_warm`]). Entries
+    /// with out-of-range indices, duplicates and entries beyond n are skipped; returns how
+    /// many were kept. Whether they can be used is decided by the solve.
+    pub fn set_working_set(&mut self, set: &[Active]) -> usize {
+        let (n, m) = (self.n, self.m);
+        let (_, w) = self.storage.parts();
+        let mut q = 0;
+        for a in set {
+            if q >= n {
+                break;
+            }
+            let id = match a.constraint {
+                Constraint::Bound(i) if i < n => i,
+                Constraint::Row(i) if i < m => n + i,
+                _ => continue,
+            };
+            if w.act_id[..q].contains(&id) {
+                continue;
+            }
+            w.act_id[q] = id;
+            w.act_side[q] = if a.side == Side::Lower { 1 } else { -1 };
+            q += 1;
+        }
+        self.q = q;
+        q
+    }
+
+    /// Cold start: from the unconstrained minimum (plus equalities).
+    pub fn solve(&mut self) -> Status {
+        self.q = 0;
+        self.run(false)
+    }
+
+    /// Warm start from the stored working set (the previous solve's, or
+    /// [`Self::set_working_set`]'s). Members that are dependent, refer to an infinite side or
+    /// have negative multipliers are dropped first.
+    pub fn solve_warm(&mut self) -> Status {
+        self.run(true)
+    }
+
+    fn run(&mut self, warm: bool) -> Status {
+        let (n, m) = (self.n, self.m);
+        let q_warm = if warm { self.q } else { 0 };
+        let (data, w) = self.storage.parts();
+        let mut k = Kernel {
+            n,
+            m,
+            q: 0,
+            iter: 0,
+            s: &self.settings,
+            H: data.H,
+            f: data.f,
+            lb: data.lb,
+            ub: data.ub,
+            A: data.A,
+            l: data.l,
+            u: data.u,
+            w,
+        };
+        let status = k.solve(q_warm);
+        self.q = k.q;
+        self.iterations = k.iter;
+        self.objective = match status {
+            Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
+            _ => k.objective(),
+        };
+        self.status = status;
+        status
+    }
+}
+
+/// Borrowed state of one solve.
+struct Kernel<'a> {
+    n: usize,
+    m: usize,
+    q: usize,
+    iter: usize,
+    s: &'a Settings,
+    H: &'a [f64],
+    f: &'a [f64],
+    lb: &'a [f64],
+    ub: &'a [f64],
+    A: &'a [f64],
+    l: &'a [f64],
+    u: &'a [f64],
+    w: Work<'a>,
+}
+
+#[inline]
+fn finite(v: f64) -> bool {
+    v.abs() < INFINITY
+}
+
+impl Kernel<'_> {
+    fn constraint(&self, c: usize) -> Constraint {
+        if c < self.n {
+            Constraint::Bound(c)
+        } else {
+            Constraint::Row(c - self.n)
+        }
+    }
+
+    fn sides(&self, c: usize) -> (f64, f64) {
+        if c < self.n {
+            (self.lb[c], self.ub[c])
+        } else {
+            (self.l[c - self.n], self.u[c - self.n])
+        }
+    }
+
+    fn is_equality(&self, c: usize) -> bool {
+        let (lo, hi) = self.sides(c);
+        lo == hi
+    }
+
+    /// The side value b of `s c'x >= s b` times s.
+    fn rhs(&self, c: usize, side: i8) -> f64 {
+        let (lo, hi) = self.sides(c);
+        if side > 0 { lo } else { -hi }
+    }
+
+    fn row(&self, i: usize) -> &[f64] {
+        &self.A[i * self.n..(i + 1) * self.n]
+    }
+
+    /// s c'x - s b (>= 0 when satisfied).
+    fn slack(&self, c: usize, side: i8) -> f64 {
+        let v = if c < self.n {
+            self.w.x[c]
+        } else {
+            dot(self.row(c - self.n), self.w.x)
+        };
+        f64::from(side) * v - self.rhs(c, side)
+    }
+
+    fn set_state(&mut self, c: usize, v: i8) {
+        if c < self.n {
+            self.w.bstate[c] = v;
+        } else {
+            self.w.rstate[c - self.n] = v;
+        }
+    }
+
+    fn state(&self, c: usize) -> i8 {
+        if c < self.n {
+            self.w.bstate[c]
+        } else {
+            self.w.rstate[c - self.n]
+        }
+    }
+
+    /// Validates data and computes row norms; returns an infeasible zero row if any.
+    fn validate(&mut self) -> Result<Option<Active>, Status> {
+        let n = self.n;
+        for i in 0..n {
+            for j in 0..=i {
+                if !self.H[i * n + j].is_finite() {
+                    return Err(Status::InvalidInput(InputError::NonFiniteHessian {
+                        row: i,
+                        col: j,
+                    }));
+                }
+            }
+            if !self.f[i].is_finite() {
+                return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
+            }
+        }
+        for c in 0..n + self.m {
+            let (lo, hi) = self.sides(c);
+            if lo.is_nan() || hi.is_nan() {
+                return Err(Status::InvalidInput(InputError::NanBound(
+                    self.constraint(c),
+                )));
+            }
+            if lo > hi || lo >= INFINITY || hi <= -INFINITY {
+                return Err(Status::InvalidInput(InputError::CrossedBounds(
+                    self.constraint(c),
+                )));
+            }
+        }
+        let mut zero_row = None;
+        for i in 0..self.m {
+            let row = &self.A[i * n..(i + 1) * n];
+            if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+                return Err(Status::InvalidInput(InputError::NonFiniteRow {
+                    row: i,
+                    col: j,
+                }));
+            }
+            let nrm = dot(row, row).sqrt();
+            self.w.rnorm[i] = nrm;
+            if nrm == 0.0 && zero_row.is_none() {
+                let tol = self.s.primal_tol;
+                if self.l[i] > tol {
+                    zero_row = Some(Active {
+                        constraint: Constraint::Row(i),
+                        side: Side::Lower,
+                    });
+                } else if self.u[i] < -tol {
+                    zero_row = Some(Active {
+                        constraint: Constraint::Row(i),
+                        side: Side::Upper,
+                    });
+                }
+            }
+        }
+        Ok(zero_row)
+    }
+
+    fn solve(&mut self, q_warm: usize) -> Status {
+        let (n, m) = (self.n, self.m);
+        // The warm list survives in warm_*; the working set is rebuilt from scratch.
+        self.w.warm_id[..q_warm].copy_from_slice(&self.w.act_id[..q_warm]);
+        self.w.warm_side[..q_warm].copy_from_slice(&self.w.act_side[..q_warm]);
+        self.q = 0;
+        self.w.bstate.fill(0);
+        self.w.rstate.fill(0);
+        self.w.y.fill(0.0);
+        self.w.zb.fill(0.0);
+        self.w.uact.fill(0.0);
+        let zero_row = match self.validate() {
+            Ok(z) => z,
+            Err(st) => {
+                self.w.x.fill(0.0);
+                return st;
+            }
+        };
+        match cholesky_inverse(self.H, n, self.w.Jt, self.w.d, self.s.pivot_tol) {
+            Factor::Ok => {}
+            Factor::NotConvex => {
+                self.w.x.fill(0.0);
+                return Status::NotConvex;
+            }
+            Factor::Singular => {
+                self.w.x.fill(0.0);
+                return Status::NumericalError;
+            }
+        }
+        // Equalities first, then the warm members; dependent ones are skipped.
+        for c in 0..n + m {
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) {
+                self.add_forced(c, 1);
+            }
+        }
+        for k in 0..q_warm {
+            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
+            if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
+                continue;
+            }
+            let (lo, hi) = self.sides(c);
+            let usable = if side > 0 { finite(lo) } else { finite(hi) };
+            if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
+                self.add_forced(c, if side > 0 { 1 } else { -1 });
+            }
+        }
+        self.equality_solve();
+        while let Some(k) = self.most_negative_multiplier(0.0) {
+            self.drop_constraint(k);
+            self.equality_solve();
+        }
+        if let Some(a) = zero_row {
+            self.finish_duals();
+            return Status::PrimalInfeasible { blocking: a };
+        }
+        let status = self.iterate();
+        self.finish_duals();
+        status
+    }
+
+    /// The main loop: add the most violated constraint until none is violated.
+    fn iterate(&mut self) -> Status {
+        let n = self.n;
+        let mut refined = false;
+        loop {
+            let Some((p, side)) = self.most_violated() else {
+                if refined {
+                    return Status::Solved;
+                }
+                // Recompute x and multipliers from the working set to shed the drift of the
+                // incremental updates, then check once more.
+                self.equality_solve();
+                let tol = self.s.dual_tol * self.max_multiplier().max(1.0);
+                if let Some(k) = self.most_negative_multiplier(tol) {
+                    if self.iter >= self.s.max_iter {
+                        return Status::MaxIterations;
+                    }
+                    self.iter += 1;
+                    self.drop_constraint(k);
+                    self.equality_solve();
+                    continue;
+                }
+                refined = true;
+                continue;
+            };
+            refined = false;
+            let mut u_p = 0.0;
+            loop {
+                if self.iter >= self.s.max_iter {
+                    return Status::MaxIterations;
+                }
+                self.iter += 1;
+                let dn = self.normal_in_j(p, side);
+                let q = self.q;
+                // z = J2 d2 (the primal direction), r = R^-1 d1 (the dual direction).
+                let zn: f64 = self.w.d[q..].iter().map(|v| v * v).sum();
+                self.w.z.fill(0.0);
+                for j in q..n {
+                    let dj = self.w.d[j];
+                    if dj != 0.0 {
+                        axpy(dj, &self.w.Jt[j * n..(j + 1) * n], self.w.z);
+                    }
+                }
+                self.back_substitute_d();
+                let rmax = self.w.r[..q].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let rtol = self.s.dual_tol * rmax.max(1.0);
+                let mut t1 = f64::INFINITY;
+                let mut kdrop = usize::MAX;
+                for j in 0..q {
+                    let rj = self.w.r[j];
+                    if rj > rtol && !self.is_equality(self.w.act_id[j]) {
+                        let t = self.w.uact[j].max(0.0) / rj;
+                        if t < t1 {
+                            t1 = t;
+                            kdrop = j;
+                        }
+                    }
+                }
+                let dependent = zn.is_nan() || zn <= self.s.dependency_tol * dn;
+                let t2 = if dependent {
+                    f64::INFINITY
+                } else {
+                    (-self.slack(p, side)).max(0.0) / zn
+                };
+                if dependent && kdrop == usize::MAX {
+                    return Status::PrimalInfeasible {
+                        blocking: Active {
+                            constraint: self.constraint(p),
+                            side: if side > 0 { Side::Lower } else { Side::Upper },
+                        },
+                    };
+                }
+                let t = t1.min(t2);
+                if !dependent {
+                    axpy(t, self.w.z, self.w.x);
+                }
+                for j in 0..q {
+                    self.w.uact[j] -= t * self.w.r[j];
+                }
+                u_p += t;
+                if !dependent && t2 <= t1 {
+                    // Full step: p joins the working set (d is still J'n_p).
+                    self.add_with_d(p, side, u_p);
+                    break;
+                }
+                self.w.uact[kdrop] = 0.0;
+                self.drop_constraint(kdrop);
+            }
+        }
+    }
+
+    /// The most violated inactive constraint (violation relative to the row norm) and the
+    /// side to enforce.
+    fn most_violated(&mut self) -> Option<(usize, i8)> {
+        let (n, m) = (self.n, self.m);
+        let tol = self.s.primal_tol;
+        let mut best = 0.0;
+        let mut arg = None;
+        for i in 0..n {
+            if self.w.bstate[i] != 0 {
+                continue;
+            }
+            let (v, lo, hi) = (self.w.x[i], self.lb[i], self.ub[i]);
+            if finite(lo) && lo - v > tol * lo.abs().max(1.0) {
+                let viol = (lo - v) / lo.abs().max(1.0);
+                if viol > best {
+                    best = viol;
+                    arg = Some((i, 1));
+                }
+            }
+            if finite(hi) && v - hi > tol * hi.abs().max(1.0) {
+                let viol = (v - hi) / hi.abs().max(1.0);
+                if viol > best {
+                    best = viol;
+                    arg = Some((i, -1));
+                }
+            }
+        }
+        let x = &*self.w.x;
+        for i in 0..m {
+            if self.w.rstate[i] != 0 {
+                continue;
+            }
+            let nrm = self.w.rnorm[i];
+            let (lo, hi) = (self.l[i], self.u[i]);
+            if nrm == 0.0 || (!finite(lo) && !finite(hi)) {
+                continue;
+            }
+            let v = dot(&self.A[i * n..(i + 1) * n], x);
+            self.w.Ax[i] = v;
+            if finite(lo) && lo - v > 0.0 {
+                let scale = nrm.max(lo.abs());
+                let viol = (lo - v) / scale;
+                if viol > tol && viol > best {
+                    best = viol;
+                    arg = Some((n + i, 1));
+                }
+            }
+            if finite(hi) && v - hi > 0.0 {
+                let scale = nrm.max(hi.abs());
+                let viol = (v - hi) / scale;
+                if viol > tol && viol > best {
+                    best = viol;
+                    arg = Some((n + i, -1));
+                }
+            }
+        }
+        arg
+    }
+
+    /// d = J' (s c) for constraint c; returns |d|^2 = s^2 c'H^-1 c.
+    fn normal_in_j(&mut self, c: usize, side: i8) -> f64 {
+        let n = self.n;
+        let s = f64::from(side);
+        if c < n {
+            for (j, dj) in self.w.d.iter_mut().enumerate() {
+                *dj = s * self.w.Jt[j * n + c];
+            }
+        } else {
+            let row = &self.A[(c - n) * n..(c - n + 1) * n];
+            for (j, dj) in self.w.d.iter_mut().enumerate() {
+                // Jt is lower triangular before any rotation; the dense dot is kept general.
+                *dj = s * dot(&self.w.Jt[j * n..(j + 1) * n], row);
+            }
+        }
+        self.w.d.iter().map(|v| v * v).sum()
+    }
+
+    /// r[..q] = R^-1 d[..q] (column-oriented back substitution).
+    fn back_substitute_d(&mut self) {
+        let (n, q) = (self.n, self.q);
+        self.w.r[..q].copy_from_slice(&self.w.d[..q]);
+        for k in (0..q).rev() {
+            let col = &self.w.R[k * n..k * n + k + 1];
+            let rk = self.w.r[k] / col[k];
+            self.w.r[k] = rk;
+            axpy(-rk, &col[..k], &mut self.w.r[..k]);
+        }
+    }
+
+    /// Adds c if its normal is independent of the working set (multiplier 0).
+    fn add_forced(&mut self, c: usize, side: i8) {
+        if self.q >= self.n {
+            return;
+        }
+        let dn = self.normal_in_j(c, side);
+        let zn: f64 = self.w.d[self.q..].iter().map(|v| v * v).sum();
+        if zn > self.s.dependency_tol * dn {
+            self.add_with_d(c, side, 0.0);
+        }
+    }
+
+    /// Appends c using d = J'n_c: rotations zero d[q+1..], R gains column d[..=q].
+    fn add_with_d(&mut self, c: usize, side: i8, mult: f64) {
+        let (n, q) = (self.n, self.q);
+        if q >= n {
+            return;
+        }
+        for j in (q + 1..n).rev() {
+            let (a, b) = (self.w.d[j - 1], self.w.d[j]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = libm::hypot(a, b);
+            let (cs, sn) = (a / h, b / h);
+            self.w.d[j - 1] = h;
+            self.w.d[j] = 0.0;
+            let (r0, r1) = two_rows(self.w.Jt, n, j - 1);
+            rotate(cs, sn, r0, r1);
+        }
+        self.w.R[q * n..q * n + q + 1].copy_from_slice(&self.w.d[..q + 1]);
+        self.w.act_id[q] = c;
+        self.w.act_side[q] = side;
+        self.w.uact[q] = mult;
+        self.q = q + 1;
+        self.set_state(c, side);
+    }
+
+    /// Removes working member k and restores the triangular R by rotations.
+    fn drop_constraint(&mut self, k: usize) {
+        let (n, q) = (self.n, self.q);
+        if k >= q {
+            return;
+        }
+        let c = self.w.act_id[k];
+        self.set_state(c, 0);
+        for j in k..q - 1 {
+            self.w.act_id[j] = self.w.act_id[j + 1];
+            self.w.act_side[j] = self.w.act_side[j + 1];
+            self.w.uact[j] = self.w.uact[j + 1];
+            self.w
+                .R
+                .copy_within((j + 1) * n..(j + 1) * n + j + 2, j * n);
+        }
+        // Column j now has a subdiagonal entry at row j + 1.
+        for j in k..q - 1 {
+            let (a, b) = (self.w.R[j * n + j], self.w.R[j * n + j + 1]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = libm::hypot(a, b);
+            let (cs, sn) = (a / h, b / h);
+            self.w.R[j * n + j] = h;
+            self.w.R[j * n + j + 1] = 0.0;
+            for col in j + 1..q - 1 {
+                let (x, y) = (self.w.R[col * n + j], self.w.R[col * n + j + 1]);
+                self.w.R[col * n + j] = cs * x + sn * y;
+                self.w.R[col * n + j + 1] = cs * y - sn * x;
+            }
+            let (r0, r1) = two_rows(self.w.Jt, n, j);
+            rotate(cs, sn, r0, r1);
+        }
+        self.q = q - 1;
+        self.w.uact[q - 1] = 0.0;
+    }
+
+    /// x and the multipliers of the working set held as equalities:
+    /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f).
+    fn equality_solve(&mut self) {
+        let (n, q) = (self.n, self.q);
+        // d[..q] = R^-T b (forward substitution), d[q..] = -J2' f.
+        for k in 0..q {
+            let b = self.rhs(self.w.act_id[k], self.w.act_side[k]);
+            let col = &self.w.R[k * n..k * n + k + 1];
+            let v = (b - dot(&col[..k], &self.w.d[..k])) / col[k];
+            self.w.d[k] = v;
+        }
+        for j in q..n {
+            self.w.d[j] = -dot(&self.w.Jt[j * n..(j + 1) * n], self.f);
+        }
+        self.w.x.fill(0.0);
+        for j in 0..n {
+            let dj = self.w.d[j];
+            if dj != 0.0 {
+                axpy(dj, &self.w.Jt[j * n..(j + 1) * n], self.w.x);
+            }
+        }
+        for k in 0..q {
+            self.w.d[k] += dot(&self.w.Jt[k * n..(k + 1) * n], self.f);
+        }
+        self.back_substitute_d();
+        self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+    }
+
+    fn max_multiplier(&self) -> f64 {
+        self.w.uact[..self.q]
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// Index of the most negative inequality multiplier below -tol.
+    fn most_negative_multiplier(&self, tol: f64) -> Option<usize> {
+        let mut best = -tol;
+        let mut arg = None;
+        for k in 0..self.q {
+            let u = self.w.uact[k];
+            if u < best && !self.is_equality(self.w.act_id[k]) {
+                best = u;
+                arg = Some(k);
+            }
+        }
+        arg
+    }
+
+    /// Multipliers in the module's sign convention: y = -s u.
+    fn finish_duals(&mut self) {
+        let n = self.n;
+        self.w.y.fill(0.0);
+        self.w.zb.fill(0.0);
+        for k in 0..self.q {
+            let c = self.w.act_id[k];
+            let v = -f64::from(self.w.act_side[k]) * self.w.uact[k];
+            if c < n {
+                self.w.zb[c] = v;
+            } else {
+                self.w.y[c - n] = v;
+            }
+        }
+    }
+
+    /// 1/2 x'Hx + f'x from the lower triangle of H.
+    fn objective(&self) -> f64 {
+        let n = self.n;
+        let x = &*self.w.x;
+        let mut v = 0.0;
+        for i in 0..n {
+            let row = &self.H[i * n..i * n + i];
+            v += x[i] * (dot(row, &x[..i]) + 0.5 * self.H[i * n + i] * x[i] + self.f[i]);
+        }
+        v
+    }
+}

@@ -1,0 +1,320 @@
+//! Where the kernel's data and workspace live: fixed-size arrays or run-time-size vectors.
+
+/// The problem data, filled in place each solve (H, A row-major; H symmetric, only its lower
+/// triangle is read).
+#[derive(Debug)]
+pub struct QpData<'a> {
+    /// n x n, row-major.
+    pub H: &'a mut [f64],
+    pub f: &'a mut [f64],
+    pub lb: &'a mut [f64],
+    pub ub: &'a mut [f64],
+    /// m x n, row-major.
+    pub A: &'a mut [f64],
+    pub l: &'a mut [f64],
+    pub u: &'a mut [f64],
+}
+
+/// Read-only view of the problem data.
+#[derive(Debug, Clone, Copy)]
+pub struct QpDataRef<'a> {
+    pub H: &'a [f64],
+    pub f: &'a [f64],
+    pub lb: &'a [f64],
+    pub ub: &'a [f64],
+    pub A: &'a [f64],
+    pub l: &'a [f64],
+    pub u: &'a [f64],
+}
+
+/// The kernel's workspace (lengths: Jt, R n*n; x..warm_side n; Ax, rnorm, y, rstate m).
+#[derive(Debug)]
+pub struct Work<'a> {
+    pub(crate) Jt: &'a mut [f64],
+    pub(crate) R: &'a mut [f64],
+    pub(crate) x: &'a mut [f64],
+    pub(crate) d: &'a mut [f64],
+    pub(crate) z: &'a mut [f64],
+    pub(crate) r: &'a mut [f64],
+    pub(crate) uact: &'a mut [f64],
+    pub(crate) zb: &'a mut [f64],
+    pub(crate) act_id: &'a mut [usize],
+    pub(crate) act_side: &'a mut [i8],
+    pub(crate) warm_id: &'a mut [usize],
+    pub(crate) warm_side: &'a mut [i8],
+    pub(crate) bstate: &'a mut [i8],
+    pub(crate) Ax: &'a mut [f64],
+    pub(crate) rnorm: &'a mut [f64],
+    pub(crate) y: &'a mut [f64],
+    pub(crate) rstate: &'a mut [i8],
+}
+
+/// Read-only results kept in the workspace.
+#[derive(Debug, Clone, Copy)]
+pub struct WorkRef<'a> {
+    pub(crate) x: &'a [f64],
+    pub(crate) zb: &'a [f64],
+    pub(crate) y: &'a [f64],
+    pub(crate) act_id: &'a [usize],
+    pub(crate) act_side: &'a [i8],
+}
+
+mod sealed {
+    pub trait Sealed {}
+}
+
+/// Backing store of a [`super::QpSolver`]: implemented by [`ArrayStorage`] and
+/// `VecStorage` only. The solver checks all lengths once at construction.
+pub trait Storage: sealed::Sealed {
+    /// Number of variables.
+    fn n(&self) -> usize;
+    /// Number of rows of A.
+    fn m(&self) -> usize;
+    /// Data and workspace, borrowed separately.
+    fn parts(&mut self) -> (QpData<'_>, Work<'_>);
+    /// Read-only data.
+    fn data(&self) -> QpDataRef<'_>;
+    #[doc(hidden)]
+    fn work(&self) -> WorkRef<'_>;
+}
+
+macro_rules! parts_impl {
+    ($flat:ident) => {
+        fn parts(&mut self) -> (QpData<'_>, Work<'_>) {
+            (
+                QpData {
+                    H: $flat!(mut self.H),
+                    f: &mut self.f[..],
+                    lb: &mut self.lb[..],
+                    ub: &mut self.ub[..],
+                    A: $flat!(mut self.A),
+                    l: &mut self.l[..],
+                    u: &mut self.u[..],
+                },
+                Work {
+                    Jt: $flat!(mut self.Jt),
+                    R: $flat!(mut self.R),
+                    x: &mut self.x[..],
+                    d: &mut self.d[..],
+                    z: &mut self.z[..],
+                    r: &mut self.r[..],
+                    uact: &mut self.uact[..],
+                    zb: &mut self.zb[..],
+                    act_id: &mut self.act_id[..],
+                    act_side: &mut self.act_side[..],
+                    warm_id: &mut self.warm_id[..],
+                    warm_side: &mut self.warm_side[..],
+                    bstate: &mut self.bstate[..],
+                    Ax: &mut self.Ax[..],
+                    rnorm: &mut self.rnorm[..],
+                    y: &mut self.y[..],
+                    rstate: &mut self.rstate[..],
+                },
+            )
+        }
+        fn data(&self) -> QpDataRef<'_> {
+            QpDataRef {
+                H: $flat!(self.H),
+                f: &self.f[..],
+                lb: &self.lb[..],
+                ub: &self.ub[..],
+                A: $flat!(self.A),
+                l: &self.l[..],
+                u: &self.u[..],
+            }
+        }
+        fn work(&self) -> WorkRef<'_> {
+            WorkRef {
+                x: &self.x[..],
+                zb: &self.zb[..],
+                y: &self.y[..],
+                act_id: &self.act_id[..],
+                act_side: &self.act_side[..],
+            }
+        }
+    };
+}
+
+macro_rules! flat_array {
+    (mut $e:expr) => {
+        $e.as_flattened_mut()
+    };
+    ($e:expr) => {
+        $e.as_flattened()
+    };
+}
+
+/// Fixed-size storage for N variables and M rows: plain arrays, no heap. Large (about
+/// 8 (3 N^2 + N M) bytes): keep it in a `Box`, a static or a long-lived struct.
+#[derive(Debug, Clone)]
+pub struct ArrayStorage<const N: usize, const M: usize> {
+    H: [[f64; N]; N],
+    f: [f64; N],
+    lb: [f64; N],
+    ub: [f64; N],
+    A: [[f64; N]; M],
+    l: [f64; M],
+    u: [f64; M],
+    Jt: [[f64; N]; N],
+    R: [[f64; N]; N],
+    x: [f64; N],
+    d: [f64; N],
+    z: [f64; N],
+    r: [f64; N],
+    uact: [f64; N],
+    zb: [f64; N],
+    act_id: [usize; N],
+    act_side: [i8; N],
+    warm_id: [usize; N],
+    warm_side: [i8; N],
+    bstate: [i8; N],
+    Ax: [f64; M],
+    rnorm: [f64; M],
+    y: [f64; M],
+    rstate: [i8; M],
+}
+
+impl<const N: usize, const M: usize> ArrayStorage<N, M> {
+    /// Zero data with all bounds infinite.
+    pub const fn new() -> Self {
+        ArrayStorage {
+            H: [[0.0; N]; N],
+            f: [0.0; N],
+            lb: [f64::NEG_INFINITY; N],
+            ub: [f64::INFINITY; N],
+            A: [[0.0; N]; M],
+            l: [f64::NEG_INFINITY; M],
+            u: [f64::INFINITY; M],
+            Jt: [[0.0; N]; N],
+            R: [[0.0; N]; N],
+            x: [0.0; N],
+            d: [0.0; N],
+            z: [0.0; N],
+            r: [0.0; N],
+            uact: [0.0; N],
+            zb: [0.0; N],
+            act_id: [0; N],
+            act_side: [0; N],
+            warm_id: [0; N],
+            warm_side: [0; N],
+            bstate: [0; N],
+            Ax: [0.0; M],
+            rnorm: [0.0; M],
+            y: [0.0; M],
+            rstate: [0; M],
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> Default for ArrayStorage<N, M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize, const M: usize> sealed::Sealed for ArrayStorage<N, M> {}
+
+impl<const N: usize, const M: usize> Storage for ArrayStorage<N, M> {
+    fn n(&self) -> usize {
+        N
+    }
+    fn m(&self) -> usize {
+        M
+    }
+    parts_impl!(flat_array);
+}
+
+#[cfg(feature = "std")]
+pub use vec_storage::VecStorage;
+
+#[cfg(feature = "std")]
+mod vec_storage {
+    use super::*;
+    use std::vec::Vec;
+
+    macro_rules! flat_vec {
+        (mut $e:expr) => {
+            &mut $e[..]
+        };
+        ($e:expr) => {
+            &$e[..]
+        };
+    }
+
+    /// Run-time-size storage, allocated once by [`VecStorage::new`].
+    #[derive(Debug, Clone)]
+    pub struct VecStorage {
+        n: usize,
+        m: usize,
+        H: Vec<f64>,
+        f: Vec<f64>,
+        lb: Vec<f64>,
+        ub: Vec<f64>,
+        A: Vec<f64>,
+        l: Vec<f64>,
+        u: Vec<f64>,
+        Jt: Vec<f64>,
+        R: Vec<f64>,
+        x: Vec<f64>,
+        d: Vec<f64>,
+        z: Vec<f64>,
+        r: Vec<f64>,
+        uact: Vec<f64>,
+        zb: Vec<f64>,
+        act_id: Vec<usize>,
+        act_side: Vec<i8>,
+        warm_id: Vec<usize>,
+        warm_side: Vec<i8>,
+        bstate: Vec<i8>,
+        Ax: Vec<f64>,
+        rnorm: Vec<f64>,
+        y: Vec<f64>,
+        rstate: Vec<i8>,
+    }
+
+    impl VecStorage {
+        /// Zero data with all bounds infinite for n variables and m rows.
+        pub fn new(n: usize, m: usize) -> Self {
+            VecStorage {
+                n,
+                m,
+                H: vec![0.0; n * n],
+                f: vec![0.0; n],
+                lb: vec![f64::NEG_INFINITY; n],
+                ub: vec![f64::INFINITY; n],
+                A: vec![0.0; m * n],
+                l: vec![f64::NEG_INFINITY; m],
+                u: vec![f64::INFINITY; m],
+                Jt: vec![0.0; n * n],
+                R: vec![0.0; n * n],
+                x: vec![0.0; n],
+                d: vec![0.0; n],
+                z: vec![0.0; n],
+                r: vec![0.0; n],
+                uact: vec![0.0; n],
+                zb: vec![0.0; n],
+                act_id: vec![0; n],
+                act_side: vec![0; n],
+                warm_id: vec![0; n],
+                warm_side: vec![0; n],
+                bstate: vec![0; n],
+                Ax: vec![0.0; m],
+                rnorm: vec![0.0; m],
+                y: vec![0.0; m],
+                rstate: vec![0; m],
+            }
+        }
+    }
+
+    impl sealed::Sealed for VecStorage {}
+
+    impl Storage for VecStorage {
+        fn n(&self) -> usize {
+            self.n
+        }
+        fn m(&self) -> usize {
+            self.m
+        }
+        parts_impl!(flat_vec);
+    }
+}

@@ -1,0 +1,165 @@
+//! The kernel against clarabel on random problems of many shapes, with KKT checks.
+#![allow(non_snake_case)]
+mod qp_common;
+
+use mpc_runtime::qp::{Settings, Status};
+use qp_common::*;
+
+/// Compares with clarabel (x within `x_tol` (1 + |x_ref|)); returns the iteration count.
+fn check(p: &Problem, label: &str, x_tol: f64) -> usize {
+    let s = kernel(p, Settings::default());
+    let mut s = s;
+    let status = s.solve();
+    let (rst, xr, objr) = clarabel(p);
+    match status {
+        Status::Solved => {
+            assert_eq!(
+                rst,
+                RefStatus::Solved,
+                "{label}: kernel solved, clarabel {rst:?}"
+            );
+            let x = s.x();
+            for (a, b) in x.iter().zip(&xr) {
+                assert!(
+                    (a - b).abs() <= x_tol * (1.0 + b.abs()),
+                    "{label}: x {a} vs clarabel {b}"
+                );
+            }
+            let obj = s.objective();
+            assert!(
+                (obj - objr).abs() <= 1e-8 * (1.0 + objr.abs()),
+                "{label}: objective {obj} vs clarabel {objr}"
+            );
+            assert!((obj - p.objective(x)).abs() <= 1e-10 * (1.0 + obj.abs()));
+            let kkt = kkt_residual(p, x, s.row_duals(), s.bound_duals());
+            assert!(kkt < 1e-9, "{label}: KKT residual {kkt:e}");
+        }
+        Status::PrimalInfeasible { .. } => {
+            assert_eq!(
+                rst,
+                RefStatus::Infeasible,
+                "{label}: kernel infeasible, clarabel {rst:?}"
+            );
+        }
+        other => panic!("{label}: kernel status {other:?} (clarabel {rst:?})"),
+    }
+    s.iterations()
+}
+
+#[test]
+fn random_problems_match_clarabel() {
+    let mut rng = rng(1);
+    let mut count = 0;
+    for &(n, reps) in &[
+        (2usize, 30usize),
+        (3, 30),
+        (5, 30),
+        (8, 25),
+        (12, 20),
+        (20, 15),
+        (35, 8),
+        (60, 5),
+        (90, 2),
+        (120, 2),
+    ] {
+        for rep in 0..reps {
+            let m = match rep % 3 {
+                0 => n / 2,
+                1 => 2 * n,
+                _ => 4 * n,
+            };
+            let shape = Shape {
+                bounds: rep % 2 == 0,
+                equalities: if rep % 4 == 1 { (n / 3).max(1) } else { 0 },
+                duplicates: if rep % 5 == 2 { 1 + n / 4 } else { 0 },
+                parallel: if rep % 5 == 3 { 1 + n / 4 } else { 0 },
+            };
+            let p = random_problem(&mut rng, n, m, shape);
+            check(&p, &format!("n={n} m={} rep={rep} {shape:?}", p.m), 1e-6);
+            count += 1;
+        }
+    }
+    assert!(count > 150);
+}
+
+#[test]
+fn degenerate_vertices_reach_the_known_optimum() {
+    let mut rng = rng(2);
+    for &(n, reps) in &[
+        (2usize, 10usize),
+        (4, 10),
+        (8, 10),
+        (15, 8),
+        (30, 5),
+        (60, 2),
+    ] {
+        for rep in 0..reps {
+            let active = n + 3;
+            let (p, xs) = degenerate_problem(&mut rng, n, 2 * n + 4, active);
+            let label = format!("degenerate n={n} rep={rep}");
+            let mut s = kernel(&p, Settings::default());
+            assert_eq!(s.solve(), Status::Solved, "{label}");
+            for (a, b) in s.x().iter().zip(&xs) {
+                assert!(
+                    (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
+                    "{label}: x {a} vs x* {b}"
+                );
+            }
+            // At a degenerate vertex clarabel's interior point is accurate to ~1e-5 only; the
+            // known optimum above is the tight reference.
+            check(&p, &label, 1e-4);
+        }
+    }
+}
+
+#[test]
+fn infeasible_problems_are_detected() {
+    let mut rng = rng(3);
+    for &(n, reps) in &[(2usize, 10usize), (5, 10), (10, 8), (25, 5), (60, 2)] {
+        for rep in 0..reps {
+            let mut p = random_problem(
+                &mut rng,
+                n,
+                2 * n,
+                Shape {
+                    bounds: rep % 2 == 0,
+                    equalities: if rep % 3 == 0 { 1 } else { 0 },
+                    ..Shape::default()
+                },
+            );
+            let label = format!("infeasible n={n} rep={rep}");
+            match rep % 3 {
+                0 => {
+                    // a'x >= 1 and a'x <= -1 through two rows.
+                    let a = p.row(0);
+                    p.push_row(&a, 1.0, f64::INFINITY);
+                    p.push_row(&a, f64::NEG_INFINITY, -1.0);
+                }
+                1 => {
+                    // Sum of two rows forced beyond the sum of their upper sides.
+                    let (a, b) = (p.row(0), p.row(1));
+                    let c: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
+                    let (ua, ub) = (p.u[0].min(1e3), p.u[1].min(1e3));
+                    p.push_row(&a, -1e20, ua.min(5.0));
+                    p.push_row(&b, -1e20, ub.min(5.0));
+                    p.push_row(&c, ua.min(5.0) + ub.min(5.0) + 1.0, 1e20);
+                }
+                _ => {
+                    // Box bounds against a row.
+                    for i in 0..n {
+                        p.lb[i] = -1.0;
+                        p.ub[i] = 1.0;
+                    }
+                    p.push_row(&vec![1.0; n], n as f64 + 0.5, f64::INFINITY);
+                }
+            }
+            let mut s = kernel(&p, Settings::default());
+            let st = s.solve();
+            assert!(
+                matches!(st, Status::PrimalInfeasible { .. }),
+                "{label}: {st:?}"
+            );
+            check(&p, &label, 1e-6);
+        }
+    }
+}
