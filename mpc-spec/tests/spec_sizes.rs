@@ -70,15 +70,15 @@ fn slacks_follow_the_hardness_of_each_kind() {
 fn rows_per_contact_match_the_formulation() {
     for name in ["c_runner_sea", "humanoid_3d"] {
         let spec = load(name);
-        let (G, lower, upper) = contact_wrench_rows(&spec, 0);
+        let (g_c, lower, upper) = contact_wrench_rows(&spec, 0);
         assert_eq!(
-            G.nrows(),
+            g_c.nrows(),
             contact_rows_per_contact(spec.wrench_dim),
             "{name}"
         );
-        assert_eq!(G.ncols(), spec.wrench_dim);
+        assert_eq!(g_c.ncols(), spec.wrench_dim);
         // Exactly one two-sided row (the normal force), the rest one-sided.
-        let two_sided = (0..G.nrows())
+        let two_sided = (0..g_c.nrows())
             .filter(|&r| lower[r].is_finite() && upper[r].is_finite())
             .count();
         assert_eq!(two_sided, 1, "{name}");
