@@ -1,0 +1,141 @@
+//! The fixed-size (and the run-time-size) solve path allocates nothing after construction.
+#![allow(non_snake_case)]
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use mpc_runtime::qp::{ArrayStorage, QpSolver, Settings, Status, VecStorage};
+
+struct Counting;
+
+thread_local! {
+    /// Allocations of this thread only (the test harness allocates on its own threads).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note() {
+    ALLOCATIONS.with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: forwards to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const N: usize = 12;
+const M: usize = 20;
+
+/// Deterministic pseudo-random data for tick k (no rand: it could allocate).
+fn fill(
+    H: &mut [f64],
+    f: &mut [f64],
+    lb: &mut [f64],
+    ub: &mut [f64],
+    A: &mut [f64],
+    l: &mut [f64],
+    u: &mut [f64],
+    k: usize,
+) {
+    let mut seed = 0x9E3779B97F4A7C15u64 ^ k as u64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for i in 0..N {
+        for j in 0..N {
+            H[i * N + j] = if i == j {
+                2.0 + 0.1 * next().abs()
+            } else {
+                0.0
+            };
+        }
+        f[i] = 3.0 * next();
+        lb[i] = -1.0;
+        ub[i] = 1.0;
+    }
+    for i in 0..N - 1 {
+        let v = 0.3 * next();
+        H[i * N + i + 1] = v;
+        H[(i + 1) * N + i] = v;
+    }
+    for r in 0..M {
+        for j in 0..N {
+            A[r * N + j] = next();
+        }
+        l[r] = -1.0 + 0.1 * next();
+        u[r] = if r % 5 == 0 { l[r] } else { 1.0 + 0.1 * next() };
+    }
+}
+
+fn count_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn solves_do_not_allocate() {
+    // The counter sees this thread's allocations.
+    assert_eq!(count_during(|| drop(std::hint::black_box(vec![1u8; 8]))), 1);
+    let mut fixed = QpSolver::new(ArrayStorage::<N, M>::new(), Settings::default()).unwrap();
+    let mut dynamic = QpSolver::new(VecStorage::new(N, M), Settings::default()).unwrap();
+    let mut solved = 0usize;
+    let mut objective_sum = 0.0;
+    let allocations = count_during(|| {
+        for k in 0..300 {
+            for s in 0..2 {
+                let (st, obj) = if s == 0 {
+                    let d = fixed.data_mut();
+                    fill(d.H, d.f, d.lb, d.ub, d.A, d.l, d.u, k);
+                    (
+                        if k % 2 == 0 {
+                            fixed.solve()
+                        } else {
+                            fixed.solve_warm()
+                        },
+                        fixed.objective(),
+                    )
+                } else {
+                    let d = dynamic.data_mut();
+                    fill(d.H, d.f, d.lb, d.ub, d.A, d.l, d.u, k);
+                    (
+                        if k % 2 == 0 {
+                            dynamic.solve()
+                        } else {
+                            dynamic.solve_warm()
+                        },
+                        dynamic.objective(),
+                    )
+                };
+                if st == Status::Solved {
+                    solved += 1;
+                    objective_sum += obj;
+                }
+            }
+        }
+    });
+    assert_eq!(allocations, 0, "the solve path allocated");
+    // Both storages solved the same problems identically.
+    assert_eq!(fixed.x(), dynamic.x());
+    assert!(solved > 300, "only {solved} solved");
+    assert!(objective_sum.is_finite());
+}

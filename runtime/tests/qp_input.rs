@@ -1,0 +1,220 @@
+//! Bad input, non-convex H, the iteration cap and a hand-derived optimum.
+#![allow(non_snake_case)]
+mod qp_common;
+
+use mpc_runtime::qp::{
+    Active, ArrayStorage, Constraint, InputError, QpSolver, Settings, SettingsBuilder, SetupError,
+    Side, Status,
+};
+use qp_common::*;
+
+/// minimize 1/2 |x|^2 - 2 x0 - 2 x1 s.t. x0 + x1 <= 1, 0 <= x0 <= 0.25, x1 free:
+/// unconstrained (2, 2); the optimum is x = (0.25, 0.75) with the row active (y = 1.25) and
+/// the upper bound of x0 active (z0 = 2 - 0.25 - 1.25 = 0.5).
+fn hand_problem() -> Problem {
+    Problem {
+        n: 2,
+        m: 1,
+        H: vec![1.0, 0.0, 0.0, 1.0],
+        f: vec![-2.0, -2.0],
+        lb: vec![0.0, -1e20],
+        ub: vec![0.25, 1e20],
+        A: vec![1.0, 1.0],
+        l: vec![f64::NEG_INFINITY],
+        u: vec![1.0],
+    }
+}
+
+#[test]
+fn hand_derived_optimum_and_multipliers() {
+    let p = hand_problem();
+    let mut s = kernel(&p, Settings::default());
+    assert_eq!(s.solve(), Status::Solved);
+    let x = s.x();
+    assert!(
+        (x[0] - 0.25).abs() < 1e-14 && (x[1] - 0.75).abs() < 1e-14,
+        "{x:?}"
+    );
+    assert!((s.row_duals()[0] - 1.25).abs() < 1e-14);
+    assert!((s.bound_duals()[0] - 0.5).abs() < 1e-14);
+    assert_eq!(s.bound_duals()[1], 0.0);
+    let ws: Vec<Active> = s.working_set().collect();
+    assert_eq!(ws.len(), 2);
+    assert!(ws.contains(&Active {
+        constraint: Constraint::Row(0),
+        side: Side::Upper
+    }));
+    assert!(ws.contains(&Active {
+        constraint: Constraint::Bound(0),
+        side: Side::Upper
+    }));
+    // f(x) = 0.5 (0.0625 + 0.5625) - 2 = -1.6875
+    assert!((s.objective() + 1.6875).abs() < 1e-14);
+}
+
+fn status_of(p: &Problem) -> Status {
+    kernel(p, Settings::default()).solve()
+}
+
+#[test]
+fn non_finite_and_crossed_data_are_invalid_input() {
+    let base = hand_problem();
+    let mut p = base.clone();
+    p.H[2] = f64::NAN;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::NonFiniteHessian { row: 1, col: 0 })
+    );
+    let mut p = base.clone();
+    p.f[1] = f64::INFINITY;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::NonFiniteLinear(1))
+    );
+    let mut p = base.clone();
+    p.A[1] = f64::NEG_INFINITY;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::NonFiniteRow { row: 0, col: 1 })
+    );
+    let mut p = base.clone();
+    p.lb[1] = f64::NAN;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::NanBound(Constraint::Bound(1)))
+    );
+    let mut p = base.clone();
+    p.u[0] = f64::NAN;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::NanBound(Constraint::Row(0)))
+    );
+    let mut p = base.clone();
+    p.lb[0] = 0.5;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::CrossedBounds(Constraint::Bound(0)))
+    );
+    let mut p = base.clone();
+    p.l[0] = 2.0;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::CrossedBounds(Constraint::Row(0)))
+    );
+    let mut p = base.clone();
+    p.l[0] = f64::INFINITY;
+    p.u[0] = f64::INFINITY;
+    assert_eq!(
+        status_of(&p),
+        Status::InvalidInput(InputError::CrossedBounds(Constraint::Row(0)))
+    );
+    let mut s = kernel(&p, Settings::default());
+    s.solve();
+    assert!(s.objective().is_nan() && s.x().iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn singular_and_indefinite_hessians_are_reported() {
+    let mut p = hand_problem();
+    p.H = vec![1.0, 1.0, 1.0, 1.0];
+    assert_eq!(status_of(&p), Status::NumericalError);
+    p.H = vec![1.0, 0.0, 0.0, 0.0];
+    assert_eq!(status_of(&p), Status::NumericalError);
+    p.H = vec![1.0, 2.0, 2.0, 1.0];
+    assert_eq!(status_of(&p), Status::NotConvex);
+    p.H = vec![-1.0, 0.0, 0.0, 1.0];
+    assert_eq!(status_of(&p), Status::NotConvex);
+    // A random rank-deficient PSD H at n = 20.
+    let mut rng = rng(21);
+    let mut q = random_problem(&mut rng, 20, 10, Shape::default());
+    let v: Vec<f64> = (0..20).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+    for i in 0..20 {
+        for j in 0..20 {
+            q.H[i * 20 + j] = v[i] * v[j];
+        }
+    }
+    assert_eq!(status_of(&q), Status::NumericalError);
+}
+
+#[test]
+fn zero_rows_and_equalities() {
+    let mut p = hand_problem();
+    p.push_row(&[0.0, 0.0], 0.5, 1.0);
+    assert!(matches!(
+        status_of(&p),
+        Status::PrimalInfeasible {
+            blocking: Active {
+                constraint: Constraint::Row(1),
+                ..
+            }
+        }
+    ));
+    let mut p = hand_problem();
+    p.push_row(&[0.0, 0.0], -0.5, 1.0);
+    assert_eq!(status_of(&p), Status::Solved);
+    // Duplicate consistent equalities and an inconsistent one.
+    let mut p = hand_problem();
+    p.push_row(&[1.0, -1.0], 0.0, 0.0);
+    p.push_row(&[2.0, -2.0], 0.0, 0.0);
+    let mut s = kernel(&p, Settings::default());
+    assert_eq!(s.solve(), Status::Solved);
+    assert!((s.x()[0] - s.x()[1]).abs() < 1e-14 && (s.x()[0] - 0.25).abs() < 1e-14);
+    p.push_row(&[-1.0, 1.0], 0.5, 0.5);
+    assert!(matches!(status_of(&p), Status::PrimalInfeasible { .. }));
+}
+
+#[test]
+fn iteration_cap_returns_the_last_iterate() {
+    let mut rng = rng(22);
+    let p = random_problem(
+        &mut rng,
+        30,
+        120,
+        Shape {
+            bounds: true,
+            ..Shape::default()
+        },
+    );
+    let mut full = kernel(&p, Settings::default());
+    assert_eq!(full.solve(), Status::Solved);
+    assert!(full.iterations() > 3);
+    let capped = SettingsBuilder::default().max_iter(3).build().unwrap();
+    let mut s = kernel(&p, capped);
+    assert_eq!(s.solve(), Status::MaxIterations);
+    assert_eq!(s.iterations(), 3);
+    assert!(s.x().iter().all(|v| v.is_finite()));
+    // The dual iterate's objective is a lower bound of the optimum.
+    assert!(s.objective() <= full.objective() + 1e-12);
+    let zero = SettingsBuilder::default().max_iter(0).build().unwrap();
+    assert_eq!(kernel(&p, zero).solve(), Status::MaxIterations);
+}
+
+#[test]
+fn setup_errors() {
+    assert!(matches!(
+        SettingsBuilder::default().primal_tol(f64::NAN).build(),
+        Err(SetupError::Setting {
+            name: "primal_tol",
+            ..
+        })
+    ));
+    assert!(SettingsBuilder::default().dual_tol(0.0).build().is_err());
+    let mut s = QpSolver::new(ArrayStorage::<2, 1>::new(), Settings::default()).unwrap();
+    let err = s
+        .load(
+            &[1.0; 3],
+            &[0.0; 2],
+            &[0.0; 2],
+            &[1.0; 2],
+            &[1.0; 2],
+            &[0.0],
+            &[1.0],
+        )
+        .unwrap_err();
+    assert_eq!(err.to_string(), "H: has 3 entries, expected 4");
+    // A fixed-size solver solves the hand problem like the run-time one.
+    let p = hand_problem();
+    s.load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u).unwrap();
+    assert_eq!(s.solve(), Status::Solved);
+    assert!((s.x()[1] - 0.75).abs() < 1e-14);
+}

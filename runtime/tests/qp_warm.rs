@@ -1,0 +1,159 @@
+//! Warm starts: after a small perturbation of H, f and the bounds, the warm-started solve
+//! from the previous working set reaches the cold solution in fewer iterations; bad warm
+//! sets degrade to a correct solve.
+#![allow(non_snake_case)]
+mod qp_common;
+
+use mpc_runtime::qp::{Active, Constraint, Settings, Side, Status};
+use qp_common::*;
+
+fn perturb(rng: &mut Rng, p: &Problem, eps: f64) -> Problem {
+    let mut q = p.clone();
+    let n = p.n;
+    let B: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
+    for i in 0..n {
+        for j in 0..n {
+            q.H[i * n + j] += eps * B[i] * B[j];
+        }
+        q.f[i] += eps * uniform(rng, -1.0, 1.0);
+        if q.lb[i].is_finite() {
+            q.lb[i] += eps * uniform(rng, -1.0, 1.0);
+        }
+        if q.ub[i].is_finite() {
+            q.ub[i] = (q.ub[i] + eps * uniform(rng, -1.0, 1.0)).max(q.lb[i]);
+        }
+    }
+    for i in 0..p.m {
+        let d = eps * uniform(rng, -1.0, 1.0);
+        if p.l[i] == p.u[i] {
+            q.l[i] += d;
+            q.u[i] += d;
+        } else if q.u[i].abs() < 1e20 {
+            q.u[i] = (q.u[i] + d).max(q.l[i]);
+        }
+    }
+    q
+}
+
+#[test]
+fn warm_start_matches_cold_with_fewer_iterations() {
+    let mut rng = rng(11);
+    let (mut warm_total, mut cold_total, mut count) = (0usize, 0usize, 0usize);
+    for &(n, m, reps) in &[
+        (10usize, 30usize, 10usize),
+        (20, 60, 8),
+        (40, 150, 5),
+        (60, 280, 3),
+    ] {
+        for rep in 0..reps {
+            let shape = Shape {
+                bounds: true,
+                equalities: if rep % 2 == 0 { 2 } else { 0 },
+                ..Shape::default()
+            };
+            let p0 = random_problem(&mut rng, n, m, shape);
+            let mut solver = kernel(&p0, Settings::default());
+            assert_eq!(solver.solve(), Status::Solved);
+            let mut p = p0;
+            for tick in 0..5 {
+                p = perturb(&mut rng, &p, 1e-2);
+                solver
+                    .load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u)
+                    .unwrap();
+                let st = solver.solve_warm();
+                let mut cold = kernel(&p, Settings::default());
+                let st_cold = cold.solve();
+                assert_eq!(st, st_cold, "n={n} rep={rep} tick={tick}");
+                if st != Status::Solved {
+                    continue;
+                }
+                for (a, b) in solver.x().iter().zip(cold.x()) {
+                    assert!(
+                        (a - b).abs() <= 1e-8 * (1.0 + b.abs()),
+                        "n={n} tick={tick}: {a} vs {b}"
+                    );
+                }
+                let kkt = kkt_residual(&p, solver.x(), solver.row_duals(), solver.bound_duals());
+                assert!(kkt < 1e-9, "KKT {kkt:e}");
+                warm_total += solver.iterations();
+                cold_total += cold.iterations();
+                count += 1;
+            }
+        }
+    }
+    let (w, c) = (
+        warm_total as f64 / count as f64,
+        cold_total as f64 / count as f64,
+    );
+    eprintln!("average iterations over {count} perturbed solves: warm {w:.2}, cold {c:.2}");
+    assert!(count > 80);
+    assert!(w < c, "warm {w} should be below cold {c}");
+}
+
+#[test]
+fn bad_warm_sets_degrade_to_the_cold_solution() {
+    let mut rng = rng(12);
+    for rep in 0..20 {
+        let n = 6 + rep % 7;
+        let p = random_problem(
+            &mut rng,
+            n,
+            3 * n,
+            Shape {
+                bounds: true,
+                equalities: 1,
+                duplicates: 2,
+                ..Shape::default()
+            },
+        );
+        let mut cold = kernel(&p, Settings::default());
+        assert_eq!(cold.solve(), Status::Solved);
+        let mut s = kernel(&p, Settings::default());
+        // Out of range, duplicated, infinite sides, dependent rows, more than n members.
+        let mut set = vec![
+            Active {
+                constraint: Constraint::Row(p.m + 5),
+                side: Side::Lower,
+            },
+            Active {
+                constraint: Constraint::Bound(n + 1),
+                side: Side::Upper,
+            },
+        ];
+        for i in 0..p.m {
+            set.push(Active {
+                constraint: Constraint::Row(i),
+                side: if i % 2 == 0 { Side::Lower } else { Side::Upper },
+            });
+            set.push(Active {
+                constraint: Constraint::Row(i),
+                side: Side::Upper,
+            });
+        }
+        for i in 0..n {
+            set.push(Active {
+                constraint: Constraint::Bound(i),
+                side: Side::Lower,
+            });
+        }
+        let kept = s.set_working_set(&set);
+        assert!(kept <= n);
+        assert_eq!(s.solve_warm(), Status::Solved, "rep {rep}");
+        for (a, b) in s.x().iter().zip(cold.x()) {
+            assert!(
+                (a - b).abs() <= 1e-8 * (1.0 + b.abs()),
+                "rep {rep}: {a} vs {b}"
+            );
+        }
+        // The optimal working set as warm start needs no further working-set change.
+        let opt: Vec<Active> = cold.working_set().collect();
+        s.set_working_set(&opt);
+        assert_eq!(s.solve_warm(), Status::Solved);
+        assert_eq!(
+            s.iterations(),
+            0,
+            "rep {rep}: the optimal set is already optimal"
+        );
+        assert!((s.objective() - cold.objective()).abs() <= 1e-10 * (1.0 + cold.objective().abs()));
+    }
+}
