@@ -84,7 +84,7 @@ pub(crate) fn cholesky_inverse(
                         Factor::Singular
                     };
                 }
-                li[i] = s.sqrt();
+                li[i] = libm::sqrt(s);
             }
         }
         for v in &mut out[i * n + i + 1..(i + 1) * n] {

@@ -373,7 +373,7 @@ impl Kernel<'_> {
                     col: j,
                 }));
             }
-            let nrm = dot(row, row).sqrt();
+            let nrm = libm::sqrt(dot(row, row));
             self.w.rnorm[i] = nrm;
             if nrm == 0.0 && zero_row.is_none() {
                 let tol = self.s.primal_tol;
