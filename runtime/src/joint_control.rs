@@ -28,24 +28,33 @@
 //! # Motor damping `D_eta`
 //!
 //! With the link clamped (`q' = 0`) the `eta` subsystem is `B x'' + (D + D_eta) x' + K x = 0`,
-//! `x = eta - q`, with natural frequency `sqrt(K / B)`. Following the damping design of the
-//! structure preserving controllers (Keppler et al., ESP / ES-pi, where the motor-side damping
-//! is chosen for the decoupled `B`, `K` subsystem; diagonal here, so the modal design reduces to
-//! a per-joint damping ratio), `D_eta = max(0, 2 xi sqrt(K B) - D)`: ES-pi gets the damping
-//! ratio `xi` exactly, VES-pi counts the physical damper `D` towards it (if `D` alone exceeds
-//! it, `D_eta = 0` and the ratio is `D / (2 sqrt(K B))`). Default `xi` = [`DEFAULT_XI`].
+//! `x = eta - q`, with natural frequency `sqrt(K / B)`. The paper defers the design of `D_eta`
+//! to its ref. 5 (Keppler et al., ES-pi / VES-pi), which damps the decoupled motor-side
+//! `B`, `K` subsystem; with diagonal `B`, `K`, `D` that modal design reduces to one damping
+//! ratio per joint (the original text was not available to check the exact recipe):
+//! `D_eta = max(0, 2 xi sqrt(K B) - D)`. ES-pi gets the ratio `xi` exactly; VES-pi counts the
+//! physical damper `D` towards it (if `D` alone exceeds it, `D_eta = 0` and the ratio is
+//! `D / (2 sqrt(K B))`). Default `xi` = [`DEFAULT_XI`].
 //!
 //! # Storage function
 //!
-//! `S = 1/2 B eta'^2 + 1/2 K (eta - q)^2` obeys
-//! `S' = -q' K (eta - q) - D_eta eta'^2 - D (eta' - q')^2`: the port power is `-q' (tau - tau_d)`
-//! (the spring to `eta` acting on the moving link), the rest is dissipation.
+//! `S = 1/2 B eta'^2 + 1/2 K (eta - q)^2` obeys, by eq. 15,
+//! `S' = -q' (tau - tau_d) - D_eta eta'^2 - D (eta' - q')^2` with
+//! `tau - tau_d = tau_v(eta', eta, q', q)`: the port power is `-q' tau_v`, the power the
+//! spring (damper) to `eta` exchanges with the moving link; the rest is dissipation, so the
+//! `eta` subsystem is passive with respect to the port `(q', -tau_v)`.
 //!
 //! # Saturation
 //!
 //! With [`JointParams::tau_m_max`] set, `tau_m` is clamped to `[-tau_m_max, tau_m_max]` (eq. 7)
 //! and [`JointOutput::saturated`] reports it; otherwise the caller saturates. Neither controller
 //! integrates `tau_m`, so clamping causes no windup.
+//!
+//! # Sampling
+//!
+//! ES-pi is memoryless. VES-pi propagates its state `delta` exactly over each period (see
+//! [`VesPi`]). Holding `tau_m` over a period (zero-order hold) delays the realized torque by
+//! about `dt / 2`; the closed-loop tests bound the resulting error at 1 kHz.
 //!
 //! Everything is allocation- and panic-free; non-finite input gives an error, never a NaN torque.
 

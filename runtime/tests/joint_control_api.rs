@@ -357,3 +357,36 @@ fn multi_joint_wrapper_matches_single_joints_and_is_atomic_on_error() {
     ));
     assert!(JointControllers::<0>::new(&[]).is_ok());
 }
+
+#[test]
+fn ves_pi_law_equals_eq_12_for_constant_damping_and_a_linear_spring() {
+    // eq. 12 with D' = 0 and local stiffness kappa = K, tau_hat of eq. 13:
+    // tau_m = B D^-1 (-D q'' + K (eta' - q')) + B D^-1 tau_hat' + tau_d - D_eta eta',
+    // tau_hat' = D q'' - K (theta' - q') + tau_d'. The link acceleration q'' must cancel.
+    let mut c = VesPi::new(&vea()).unwrap();
+    let D = D_VEA;
+    for k in 0..4 {
+        let m = JointMeasurement {
+            theta: 0.1 * k as f64,
+            theta_dot: 1.5 - k as f64,
+            q: -0.2,
+            q_dot: 0.3 * k as f64,
+        };
+        let r = TorqueReference {
+            tau_d: 25.0 - 10.0 * k as f64,
+            tau_d_dot: 300.0 * (k as f64 - 1.5),
+            tau_d_ddot: 0.0,
+        };
+        let out = c.update(DT, &m, &r).unwrap();
+        for q_ddot in [-50.0, 0.0, 80.0] {
+            let tau_hat_dot = D * q_ddot - K * (m.theta_dot - m.q_dot) + r.tau_d_dot;
+            let eq12 =
+                B / D * (-D * q_ddot + K * (out.eta_dot - m.q_dot)) + B / D * tau_hat_dot + r.tau_d
+                    - c.D_eta() * out.eta_dot;
+            assert!(
+                (out.tau_m - eq12).abs() < 1e-9 * eq12.abs().max(1.0),
+                "{k} {q_ddot}"
+            );
+        }
+    }
+}
