@@ -92,6 +92,9 @@ struct Sample {
     W: f64,
     /// Integral of |port power| plus dissipation (scale of the balance).
     scale: f64,
+    /// The ideal (continuous) `eta`, `eta'`.
+    eta: f64,
+    eta_dot: f64,
 }
 
 /// The continuous-time law: returns the output (with the ideal `eta`, `eta'`).
@@ -181,6 +184,8 @@ fn simulate<const LQ: usize, const LT: usize>(
             S: 0.5 * B * out.eta_dot.powi(2) + 0.5 * K * (out.eta - meas.q).powi(2),
             W: y[3],
             scale: y[4],
+            eta: out.eta,
+            eta_dot: out.eta_dot,
         }
     };
 
@@ -388,5 +393,51 @@ fn storage_function_changes_by_port_power_and_dissipation_at_1khz_zoh() {
             params.actuator
         );
         assert!(rel.abs() < 1e-2, "{rel}");
+    }
+}
+
+#[test]
+fn moving_link_eta_follows_the_target_dynamics_eq_15() {
+    // Independent integration of B eta'' + K (eta - q) + D (eta' - q') = -D_eta eta' with the
+    // same steps; the link torque must be tau_d + tau_v(eta', eta, q', q) (eq. 14 / 18).
+    let q_sig = moving_link();
+    let (x0, v0) = (0.02, -0.1);
+    for params in [sea(), vea()] {
+        let s = simulate(
+            &params,
+            &q_sig,
+            &smooth_torque(),
+            x0,
+            v0,
+            3.0,
+            Mode::Continuous,
+        );
+        let D_eta = JointController::new(&params).unwrap().D_eta();
+        let D = params.D;
+        let target = |t: f64, y: &[f64; 2]| {
+            let (q, q_dot, _) = q_sig.eval(t);
+            [
+                y[1],
+                (-K * (y[0] - q) - D * (y[1] - q_dot) - D_eta * y[1]) / B,
+            ]
+        };
+        let mut y = [q_sig.eval(0.0).0 + x0, v0];
+        let (mut eta_err, mut tau_err, mut excursion): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for (k, sample) in s.iter().enumerate() {
+            if k > 0 {
+                y = rk4(&target, s[k - 1].t, &y, H);
+            }
+            let (q, q_dot, _) = q_sig.eval(sample.t);
+            eta_err = eta_err.max((sample.eta - y[0]).abs());
+            let tau_v = K * (y[0] - q) + D * (y[1] - q_dot);
+            tau_err = tau_err.max((sample.torque_error - tau_v).abs());
+            excursion = excursion.max(tau_v.abs());
+        }
+        println!(
+            "{:?}: max |eta - eta_target| {eta_err:e} rad, max |tau - tau_d - tau_v| {tau_err:e} N m (tau_v up to {excursion:.2} N m)",
+            params.actuator
+        );
+        assert!(excursion > 1.0);
+        assert!(eta_err < 1e-9 && tau_err < 1e-6, "{eta_err} {tau_err}");
     }
 }
