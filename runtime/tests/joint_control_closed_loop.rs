@@ -428,13 +428,15 @@ fn moving_link_eta_follows_the_target_dynamics_eq_15() {
                 y = rk4(&target, s[k - 1].t, &y, H);
             }
             let (q, q_dot, _) = q_sig.eval(sample.t);
-            eta_err = eta_err.max((sample.eta - y[0]).abs());
+            eta_err = eta_err
+                .max((sample.eta - y[0]).abs())
+                .max((sample.eta_dot - y[1]).abs() / (K / B).sqrt());
             let tau_v = K * (y[0] - q) + D * (y[1] - q_dot);
             tau_err = tau_err.max((sample.torque_error - tau_v).abs());
             excursion = excursion.max(tau_v.abs());
         }
         println!(
-            "{:?}: max |eta - eta_target| {eta_err:e} rad, max |tau - tau_d - tau_v| {tau_err:e} N m (tau_v up to {excursion:.2} N m)",
+            "{:?}: max |eta - eta_target| (and eta' / w_n) {eta_err:e} rad, max |tau - tau_d - tau_v| {tau_err:e} N m (tau_v up to {excursion:.2} N m)",
             params.actuator
         );
         assert!(excursion > 1.0);
