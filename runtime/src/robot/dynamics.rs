@@ -89,8 +89,10 @@ impl RobotState {
         self.M.fill(0.0);
         for c in 0..nb {
             let f = self.composite[0].apply(&self.base_s[c]);
-            for r in 0..nb {
-                self.M[(r, c)] = self.base_s[r].dot(&f);
+            for r in c..nb {
+                let v = self.base_s[r].dot(&f);
+                self.M[(r, c)] = v;
+                self.M[(c, r)] = v;
             }
         }
         for i in 1..self.model.bodies.len() {

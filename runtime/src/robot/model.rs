@@ -490,6 +490,41 @@ impl RobotModel {
         }
     }
 
+    /// Time derivative of the configuration, y_dot(y, nu): nu itself for joints and a planar
+    /// base; for a floating base p_dot = v and quaternion_dot = 1/2 (omega, 0) * quaternion
+    /// (world-frame omega, so the product is from the left).
+    pub fn configuration_rate(
+        &self,
+        y: &[f64],
+        nu: &[f64],
+        y_dot: &mut [f64],
+    ) -> Result<(), RobotError> {
+        self.check_state(y, nu)?;
+        if y_dot.len() != self.n_config() {
+            return Err(RobotError::DimensionMismatch {
+                what: "y_dot",
+                expected: (self.n_config(), 1),
+                got: (y_dot.len(), 1),
+            });
+        }
+        let (nbc, nbv) = (self.base.n_config(), self.base.n_velocity());
+        match self.base {
+            BaseKind::Fixed | BaseKind::Planar => y_dot[..nbc].copy_from_slice(&nu[..nbc]),
+            BaseKind::Floating => {
+                y_dot[..3].copy_from_slice(&nu[..3]);
+                let q = nalgebra::Quaternion::new(y[6], y[3], y[4], y[5]);
+                let w = nalgebra::Quaternion::new(0.0, nu[3], nu[4], nu[5]);
+                let d = (w * q) * 0.5;
+                y_dot[3] = d.i;
+                y_dot[4] = d.j;
+                y_dot[5] = d.k;
+                y_dot[6] = d.w;
+            }
+        }
+        y_dot[nbc..].copy_from_slice(&nu[nbv..]);
+        Ok(())
+    }
+
     /// Moves configuration y along velocity nu for time dt: `y_out = y (+) nu dt`. Joints and
     /// the planar base add nu dt; a floating base adds v dt to the position and rotates the
     /// quaternion by the world-frame rotation vector omega dt (exponential map), then
