@@ -329,3 +329,30 @@ fn falling_unactuated_robot_conserves_energy() {
         assert!(drift < 1e-8, "{label}: relative energy drift {drift:e}");
     }
 }
+
+/// The skew-symmetry of M_dot - 2C in its power form: nu^T (h - g) = 1/2 nu^T M_dot nu, with
+/// M_dot by central differences along the motion y (+) nu t (any base kind).
+#[test]
+fn power_of_coriolis_terms_is_half_mass_matrix_rate() {
+    let eps = 1e-6;
+    let mut rng = rng(17);
+    for (label, model) in all_models() {
+        let n = model.n_dof();
+        let y = random_y(&model, &mut rng);
+        let nu = random_nu(&model, &mut rng, 2.0);
+        let s = state_at(&model, &y, &nu);
+        let m_at = |e: f64| {
+            let mut yy = vec![0.0; model.n_config()];
+            model.integrate(&y, &nu, e, &mut yy).unwrap();
+            state_at(&model, &yy, &vec![0.0; n]).mass_matrix().clone()
+        };
+        let m_dot = (m_at(eps) - m_at(-eps)) / (2.0 * eps);
+        let v = dv(&nu);
+        let lhs = v.dot(&(s.bias_forces() - s.gravity_forces()));
+        let rhs = 0.5 * v.dot(&(m_dot * &v));
+        assert!(
+            (lhs - rhs).abs() < 1e-6 * lhs.abs().max(1.0),
+            "{label}: {lhs} vs {rhs}"
+        );
+    }
+}

@@ -414,6 +414,12 @@ impl RobotModel {
         &self.joint_names
     }
 
+    /// Kind of joint `i` (revolute or prismatic).
+    pub fn joint_kind(&self, i: usize) -> Option<JointKind> {
+        let b = *self.joint_body.get(i)?;
+        self.bodies[b].joint.as_ref().map(|j| j.kind)
+    }
+
     /// The effort limit of joint `i` as written in the URDF (0 when absent).
     pub fn joint_effort_limit(&self, i: usize) -> Option<f64> {
         let b = *self.joint_body.get(i)?;

@@ -4,7 +4,8 @@
 //! Planar twists are (v_x, v_z, omega_y) and planar wrenches (f_x, f_z, m_y), with m_y the
 //! moment about +y (right-handed: a positive m_y turns +z toward +x, i.e. pitches a foot's
 //! toe down). Selecting the rows (v_x, v_z, omega_y) of a 6 x N_D Jacobian J gives J_p with
-//! J_p^T (f_x, f_z, m_y) = J^T (f_x, 0, f_z, 0, m_y, 0).
+//! J_p^T (f_x, f_z, m_y) = J^T (f_x, 0, f_z, 0, m_y, 0). On a planar robot every frame rotates
+//! only about y, so this holds for world-aligned and frame-aligned Jacobians alike.
 
 use super::error::RobotError;
 use super::state::check_shape;

@@ -6,7 +6,7 @@ use super::error::RobotError;
 use super::model::{BaseKind, FrameId, JointKind, RobotModel};
 use super::spatial::{Force, Motion, SpatialInertia};
 use nalgebra::{
-    DMatrix, DMatrixView, DVector, Isometry3, Translation3, Unit, UnitQuaternion, Vector3,
+    DMatrix, DMatrixView, DVector, Isometry3, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
 };
 
 /// Axes in which a frame velocity or Jacobian is expressed. Both refer to the frame origin.
@@ -26,6 +26,20 @@ pub struct Twist {
     pub linear: Vector3<f64>,
     /// Angular velocity.
     pub angular: Vector3<f64>,
+}
+
+impl Twist {
+    /// The twist as one 6-vector (linear; angular), the row order of the frame Jacobians.
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(
+            self.linear.x,
+            self.linear.y,
+            self.linear.z,
+            self.angular.x,
+            self.angular.y,
+            self.angular.z,
+        )
+    }
 }
 
 /// Preallocated workspace holding the kinematics and dynamics of a [`RobotModel`] at the
