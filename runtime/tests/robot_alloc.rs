@@ -40,14 +40,20 @@ fn allocations() -> usize {
 
 #[test]
 fn per_tick_calls_allocate_nothing() {
-    for (label, model) in all_models() {
+    for Case {
+        label,
+        model,
+        frames,
+        ..
+    } in cases()
+    {
         let n = model.n_dof();
         let mut rng = rng(31);
         let y = random_y(&model, &mut rng);
         let nu = random_nu(&model, &mut rng, 1.0);
         let a = random_nu(&model, &mut rng, 1.0);
         let mut s = RobotState::new(&model);
-        let sole = model.frame("left_sole").unwrap();
+        let sole = model.frame(frames[0]).unwrap();
         let mut j = DMatrix::zeros(6, n);
         let mut jp = DMatrix::zeros(3, n);
         let mut jc = DMatrix::zeros(3, n);

@@ -177,11 +177,15 @@ fn momentum_and_gravity(
 fn bias_and_gravity_match_momentum_balance_of_every_subtree() {
     let eps = 1e-6;
     let mut rng = rng(14);
-    for (file, model) in [
-        ("c_runner.urdf", c_runner()),
-        ("humanoid_3d.urdf", humanoid()),
-    ] {
-        let robot = urdf_rs::read_from_string(&urdf_text(file)).unwrap();
+    for Case {
+        label: file,
+        urdf,
+        model,
+        root,
+        ..
+    } in cases()
+    {
+        let robot = urdf_rs::read_from_string(&urdf).unwrap();
         let n = model.n_dof();
         let nb = model.n_base();
         let y = random_y(&model, &mut rng);
@@ -192,7 +196,7 @@ fn bias_and_gravity_match_momentum_balance_of_every_subtree() {
         model.integrate(&y, &nu, eps, &mut y_p).unwrap();
         model.integrate(&y, &nu, -eps, &mut y_m).unwrap();
         let (s_p, s_m) = (state_at(&model, &y_p, &nu), state_at(&model, &y_m, &nu));
-        let origin_frame = model.frame("pelvis").unwrap();
+        let origin_frame = model.frame(root).unwrap();
         let mut worst: f64 = 0.0;
         for k in 0..n {
             let (joint, frame) = if k < nb {

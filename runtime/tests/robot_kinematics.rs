@@ -13,14 +13,19 @@ const EPS: f64 = 1e-6;
 #[test]
 fn frame_jacobians_match_finite_differences() {
     let mut rng = rng(1);
-    for (label, model) in all_models() {
+    for Case {
+        label,
+        model,
+        frames,
+        ..
+    } in cases()
+    {
         let n = model.n_dof();
-        let frames = ["left_sole", "right_sole", "left_thigh", "pelvis"];
         let mut worst: f64 = 0.0;
         for _ in 0..4 {
             let y = random_y(&model, &mut rng);
             let s = state_at(&model, &y, &vec![0.0; n]);
-            for name in frames {
+            for &name in &frames {
                 let id = model.frame(name).unwrap();
                 let x = s.frame_pose(id).unwrap();
                 let mut jw = DMatrix::zeros(6, n);
@@ -87,13 +92,19 @@ fn com_jacobian_matches_finite_differences() {
 #[test]
 fn velocities_equal_jacobian_times_nu() {
     let mut rng = rng(3);
-    for (label, model) in all_models() {
+    for Case {
+        label,
+        model,
+        frames,
+        ..
+    } in cases()
+    {
         let n = model.n_dof();
         let y = random_y(&model, &mut rng);
         let nu = random_nu(&model, &mut rng, 2.0);
         let s = state_at(&model, &y, &nu);
         let nu_v = DVector::from_column_slice(&nu);
-        let id = model.frame("right_sole").unwrap();
+        let id = model.frame(frames[0]).unwrap();
         for axes in [JacobianFrame::World, JacobianFrame::Local] {
             let mut j = DMatrix::zeros(6, n);
             s.frame_jacobian(id, axes, &mut j).unwrap();
@@ -173,6 +184,10 @@ fn link_poses(
             let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
             let motion = match j.joint_type {
                 urdf_rs::JointType::Fixed => Isometry3::identity(),
+                urdf_rs::JointType::Prismatic => Isometry3::from_parts(
+                    Translation3::from(a.normalize() * q_of(&j.name)),
+                    UnitQuaternion::identity(),
+                ),
                 _ => Isometry3::rotation(a.normalize() * q_of(&j.name)),
             };
             out.push((j.child.link.clone(), x * origin * motion));
