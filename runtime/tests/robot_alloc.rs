@@ -79,6 +79,11 @@ fn per_tick_calls_allocate_nothing() {
             let (ju, jl) = model.split_columns(&j).unwrap();
             checksum += ju.sum() + jl.sum();
             s.com_jacobian(&mut jc).unwrap();
+            let heel = nalgebra::Vector3::new(-0.05, 0.0, 0.0);
+            s.point_jacobian(sole, &heel, &mut jc).unwrap();
+            checksum += s.point_position(sole, &heel).unwrap().x;
+            checksum += s.point_velocity(sole, &heel).unwrap().x;
+            checksum += s.point_acceleration_bias(sole, &heel).unwrap().linear.z;
             checksum += s.com().x + s.com_velocity().z + s.total_mass();
             checksum += s.frame_pose(sole).unwrap().translation.vector.z;
             checksum += s

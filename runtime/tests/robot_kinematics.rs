@@ -271,3 +271,55 @@ fn sole_frames_sit_below_the_ankles_with_the_specified_support_polygon() {
         assert!((size[1] / 2.0 - 0.05).abs() < 1e-12, "{file}: half width");
     }
 }
+
+#[test]
+fn point_jacobian_and_acceleration_bias_match_finite_differences() {
+    let eps = 1e-6;
+    let mut rng = rng(6);
+    let offset = Vector3::new(0.15, -0.02, 0.01);
+    for Case {
+        label,
+        model,
+        frames,
+        ..
+    } in cases()
+    {
+        let n = model.n_dof();
+        let y = random_y(&model, &mut rng);
+        let nu = random_nu(&model, &mut rng, 2.0);
+        let s = state_at(&model, &y, &nu);
+        let id = model.frame(frames[0]).unwrap();
+        let mut jp = DMatrix::zeros(3, n);
+        s.point_jacobian(id, &offset, &mut jp).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 0..n {
+            let at = |e: f64| {
+                state_at(&model, &perturbed(&model, &y, k, e), &vec![0.0; n])
+                    .point_position(id, &offset)
+                    .unwrap()
+            };
+            let fd = (at(eps) - at(-eps)) / (2.0 * eps);
+            worst = worst.max((jp.column(k) - fd).abs().max());
+        }
+        assert!(worst < 1e-7, "{label}: point Jacobian {worst:e}");
+        let nu_v = DVector::from_column_slice(&nu);
+        let err = (&jp * &nu_v - s.point_velocity(id, &offset).unwrap()).norm();
+        assert!(err < 1e-12, "{label}: point velocity {err:e}");
+        // J_dot nu along the motion y (+) nu t with constant nu.
+        let twist_at = |e: f64| {
+            let mut yy = vec![0.0; model.n_config()];
+            model.integrate(&y, &nu, e, &mut yy).unwrap();
+            let st = state_at(&model, &yy, &nu);
+            let mut j = DMatrix::zeros(3, n);
+            st.point_jacobian(id, &offset, &mut j).unwrap();
+            let t = st.frame_velocity(id, JacobianFrame::World).unwrap();
+            (&j * &nu_v, t.angular)
+        };
+        let ((vp, wp), (vm, wm)) = (twist_at(eps), twist_at(-eps));
+        let bias = s.point_acceleration_bias(id, &offset).unwrap();
+        let err = (bias.linear - (vp - vm) / (2.0 * eps))
+            .norm()
+            .max((bias.angular - (wp - wm) / (2.0 * eps)).norm());
+        assert!(err < 1e-6, "{label}: J_dot nu {err:e}");
+    }
+}

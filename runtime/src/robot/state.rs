@@ -63,6 +63,8 @@ pub struct RobotState {
     /// Composite inertia of the subtree rooted at every body.
     pub(crate) composite: Vec<SpatialInertia>,
     pub(crate) acc: Vec<Motion>,
+    /// Spatial acceleration of every body for nu_dot = 0 and no gravity (gives J_dot nu).
+    pub(crate) acc_bias: Vec<Motion>,
     pub(crate) force: Vec<Force>,
     pub(crate) M: DMatrix<f64>,
     pub(crate) h: DVector<f64>,
@@ -87,6 +89,7 @@ impl RobotState {
             inertia: vec![SpatialInertia::default(); nbodies],
             composite: vec![SpatialInertia::default(); nbodies],
             acc: vec![Motion::zero(); nbodies],
+            acc_bias: vec![Motion::zero(); nbodies],
             force: vec![Force::default(); nbodies],
             M: DMatrix::zeros(n, n),
             h: DVector::zeros(n),
@@ -130,6 +133,14 @@ impl RobotState {
         self.compute_mass_matrix();
         self.rnea(None, true, true);
         self.h.copy_from(&self.tau);
+        // The gravity pass shifted every body acceleration by the same (0, -g_0).
+        let g0 = self.model.gravity();
+        for (bias, a) in self.acc_bias.iter_mut().zip(&self.acc) {
+            *bias = Motion {
+                w: a.w,
+                v: a.v + g0,
+            };
+        }
         self.rnea(None, false, true);
         self.g.copy_from(&self.tau);
     }
@@ -280,6 +291,73 @@ impl RobotState {
             b = self.model.bodies[b].parent;
         }
         Ok(())
+    }
+
+    /// World position of a point given by its coordinates `offset` in a frame (e.g. the heel
+    /// or toe of a sole).
+    pub fn point_position(
+        &self,
+        id: FrameId,
+        offset: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, RobotError> {
+        let (_, x) = self.frame_data(id)?;
+        Ok(x.translation.vector + x.rotation * offset)
+    }
+
+    /// World velocity of a point fixed in a frame.
+    pub fn point_velocity(
+        &self,
+        id: FrameId,
+        offset: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, RobotError> {
+        let (b, x) = self.frame_data(id)?;
+        Ok(self.vel[b].point_velocity(&(x.translation.vector + x.rotation * offset)))
+    }
+
+    /// Linear Jacobian (3 x N_D, world axes) of a point fixed in a frame: its velocity is
+    /// `J nu`.
+    pub fn point_jacobian(
+        &self,
+        id: FrameId,
+        offset: &Vector3<f64>,
+        out: &mut DMatrix<f64>,
+    ) -> Result<(), RobotError> {
+        check_shape("point Jacobian", out, 3, self.model.n_dof())?;
+        let (body, x) = self.frame_data(id)?;
+        let r = x.translation.vector + x.rotation * offset;
+        out.fill(0.0);
+        let mut column = |k: usize, s: &Motion| {
+            let v = s.point_velocity(&r);
+            for d in 0..3 {
+                out[(d, k)] = v[d];
+            }
+        };
+        for c in 0..self.model.n_base() {
+            column(c, &self.base_s[c]);
+        }
+        let mut b = body;
+        while let Some((k, s)) = self.joint_column(b) {
+            column(k, &s);
+            b = self.model.bodies[b].parent;
+        }
+        Ok(())
+    }
+
+    /// J_dot nu for the world-aligned Jacobian of a point fixed in a frame: the point's
+    /// acceleration (`linear`) and the frame's angular acceleration (`angular`) when
+    /// nu_dot = 0, so that the full acceleration is `J nu_dot + J_dot nu`.
+    pub fn point_acceleration_bias(
+        &self,
+        id: FrameId,
+        offset: &Vector3<f64>,
+    ) -> Result<Twist, RobotError> {
+        let (b, x) = self.frame_data(id)?;
+        let r = x.translation.vector + x.rotation * offset;
+        let (a, v) = (&self.acc_bias[b], &self.vel[b]);
+        Ok(Twist {
+            linear: a.point_velocity(&r) + v.w.cross(&v.point_velocity(&r)),
+            angular: a.w,
+        })
     }
 
     /// Total mass m.
