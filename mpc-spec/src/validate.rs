@@ -33,7 +33,11 @@ impl Spec {
         }
         let de = &mut serde_json::Deserializer::from_str(json);
         serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
+            // serde_path_to_error says `?` where no field was entered yet (e.g. at EOF).
+            let path = match e.path().to_string() {
+                p if p == "?" => ".".to_string(),
+                p => p,
+            };
             let inner = e.into_inner();
             let (line, column) = (inner.line(), inner.column());
             let message = inner.to_string();

@@ -167,7 +167,10 @@ fn bad_fixtures_are_rejected_with_their_paths() {
         ]
     );
     match Spec::load(data("bad_syntax.json")) {
-        Err(SpecError::Parse { line, .. }) => assert!(line > 1),
+        Err(SpecError::Parse { path, line, .. }) => {
+            assert_eq!(path, ".", "the root, not serde_path_to_error's `?`");
+            assert!(line > 1);
+        }
         other => panic!("{other:?}"),
     }
 }
