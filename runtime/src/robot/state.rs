@@ -217,8 +217,8 @@ impl RobotState {
         }
     }
 
-    /// Motion subspace column of generalized velocity `k` and the body it moves, for walking
-    /// from a body to the root.
+    /// Index in nu and motion subspace S of the joint that moves `body`; `None` at the root,
+    /// which ends every walk from a body to the root.
     pub(crate) fn joint_column(&self, body: usize) -> Option<(usize, Motion)> {
         let j = self.model.bodies[body].joint.as_ref()?;
         Some((self.model.n_base() + j.index, self.s[body]))
