@@ -35,7 +35,9 @@ pub struct Spec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Horizon {
+    /// N, the number of prediction intervals (1 ..= 200, see `validate::MAX_STEPS`).
     pub steps: usize,
+    /// Length of one interval, s.
     pub dt: f64,
 }
 

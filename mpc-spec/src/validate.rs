@@ -102,15 +102,16 @@ impl Spec {
     }
 
     /// Checks every value; returns all problems, each with its JSON path, in the order of
-    /// the fields in the file.
+    /// the spec's fields. A value that other checks depend on (`wrench_dim`, `base_dofs`,
+    /// a contact's joint list) is reported once, not again through its consequences.
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         let mut c = Checker::default();
         c.name(self);
         c.horizon(self);
-        let dims_ok = c.dims(self);
+        let (wrench_ok, base_ok) = c.dims(self);
         c.joints(self);
-        c.contacts(self, dims_ok);
-        c.cost(&self.cost, dims_ok.then_some(self.base_dofs));
+        c.contacts(self, wrench_ok);
+        c.cost(&self.cost, base_ok.then_some(self.base_dofs));
         c.constraints(self);
         if c.errors.is_empty() {
             Ok(())
@@ -237,9 +238,9 @@ impl Checker {
         self.positive("horizon.dt", spec.horizon.dt);
     }
 
-    /// Checks `wrench_dim` and `base_dofs`; true when both are usable for the length checks
-    /// of contacts and weight vectors.
-    fn dims(&mut self, spec: &Spec) -> bool {
+    /// Checks `wrench_dim` and `base_dofs`; returns whether each is usable for the length
+    /// checks of contacts and of weight vectors.
+    fn dims(&mut self, spec: &Spec) -> (bool, bool) {
         let w = spec.wrench_dim;
         let b = spec.base_dofs;
         let w_ok = w == 3 || w == 6;
@@ -258,15 +259,16 @@ impl Checker {
                      coordinates), got {b}"
                 ),
             );
-            return false;
+            return (true, false);
         }
-        if !w_ok && b != 3 && b != 6 {
+        let b_ok = b == 3 || b == 6;
+        if !b_ok {
             self.err(
                 "base_dofs",
                 format!("must be 3 (planar) or 6 (spatial), got {b}"),
             );
         }
-        w_ok
+        (w_ok, b_ok)
     }
 
     fn joints(&mut self, spec: &Spec) {
@@ -328,7 +330,7 @@ impl Checker {
         }
     }
 
-    fn contacts(&mut self, spec: &Spec, dims_ok: bool) {
+    fn contacts(&mut self, spec: &Spec, wrench_ok: bool) {
         if spec.contacts.is_empty() {
             self.err("contacts", "must list at least one contact");
         }
@@ -368,7 +370,7 @@ impl Checker {
                 names.insert(&c.name, i);
             }
 
-            if dims_ok && c.joints.len() != w {
+            if wrench_ok && c.joints.len() != w {
                 joint_lists_ok = false;
                 self.err(
                     format!("{p}.joints"),
@@ -470,7 +472,7 @@ impl Checker {
         }
         // Eq. 21 stacks J_C,i,l^-T of all contacts into a square map of all joint torques.
         // Checked only when the joint lists are fine, so one typo is reported once.
-        if dims_ok && joint_lists_ok && !spec.contacts.is_empty() {
+        if wrench_ok && joint_lists_ok && !spec.contacts.is_empty() {
             for (ji, o) in owner.iter().enumerate() {
                 if o.is_none() && joint_index.get(spec.joints[ji].name.as_str()) == Some(&ji) {
                     self.err(

@@ -244,6 +244,18 @@ fn wrench_dim_and_base_dofs() {
     assert!(errors[0].message.contains("3") && errors[0].message.contains("6"));
     let m = single(SEA, |v| v["base_dofs"] = json!(6), "base_dofs");
     assert!(m.contains("must be 3 when wrench_dim is 3"), "{m}");
+    // A wrong base_dofs does not hide contact errors, nor blame the weight vectors.
+    let errors = errors_of(SEA, |v| {
+        v["base_dofs"] = json!(6);
+        v["contacts"][1]["joints"][0] = json!("nowhere");
+    });
+    assert_eq!(paths(&errors), ["base_dofs", "contacts[1].joints[0]"]);
+    let errors = errors_of(SEA, |v| {
+        v["wrench_dim"] = json!(5);
+        v["base_dofs"] = json!(5);
+        v["cost"]["task"]["com"] = json!([1]);
+    });
+    assert_eq!(paths(&errors), ["wrench_dim", "base_dofs"]);
     let m = single(H3D, |v| v["base_dofs"] = json!(3), "base_dofs");
     assert!(m.contains("must be 6 when wrench_dim is 6"), "{m}");
     // A spatial wrench on a planar spec: six joints per contact and a sole width needed.
