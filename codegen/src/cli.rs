@@ -3,4 +3,5 @@
 
 pub mod check;
 pub mod export;
+pub mod generate;
 pub mod qp;

@@ -2,4 +2,10 @@
 //! The `mpc-codegen` command, the `mpc-macros` shim and the committed files in `generated/`
 //! all call this library.
 
+#![allow(non_snake_case)]
+
 pub mod cli;
+pub mod controller_macro;
+pub mod generate;
+
+pub use generate::{generate_file, module_tokens};

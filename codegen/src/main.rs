@@ -21,6 +21,8 @@ enum Command {
     Check(cli::check::Args),
     /// Write random plausible instances of the dense condensed QP with reference solutions.
     Export(cli::export::Args),
+    /// Write the generated solver module for a spec (reviewable Rust source).
+    Generate(cli::generate::Args),
     /// Dense QP files in the exchange format.
     #[command(subcommand)]
     Qp(QpCommand),
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
     match Cli::parse().command {
         Command::Check(args) => cli::check::run(&args),
         Command::Export(args) => cli::export::run(&args),
+        Command::Generate(args) => cli::generate::run(&args),
         Command::Qp(QpCommand::Solve(args)) => cli::qp::run(&args),
     }
 }
