@@ -42,6 +42,8 @@ pub struct CondensedSolution {
     /// The full objective J (with its constant).
     pub objective: f64,
     pub iterations: u32,
+    /// Whether the interior-point iterate was replaced by the exact active-set solution.
+    pub polished: bool,
 }
 
 /// Theta_k = T[k] x + t[k], k = 0..N: the prediction matrices.
@@ -269,6 +271,7 @@ impl CondensedQp {
             objective,
             x,
             iterations: res.iterations,
+            polished: res.polished,
         }
     }
 }

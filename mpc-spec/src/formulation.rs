@@ -598,13 +598,67 @@ fn simulate_with(f: &Formulation, plan: &DVector<f64>) -> Trajectory {
     Trajectory { Theta }
 }
 
-fn quad(r: &DVector<f64>, g: &DVector<f64>) -> f64 {
-    r.iter().zip(g.iter()).map(|(a, b)| a * a * b).sum()
+/// Appends sqrt(dt g) .* r: the weighted residual whose half squared norm is the term.
+fn push_weighted(out: &mut Vec<f64>, r: &DVector<f64>, g: &DVector<f64>, dt: f64) {
+    out.extend(r.iter().zip(g.iter()).map(|(a, w)| a * (dt * w).sqrt()));
+}
+
+/// The stacked weighted residuals R(plan) of every cost term (eq. 26-33), evaluated
+/// directly by simulating: the objective without slacks is 1/2 |R|^2.
+pub fn weighted_residuals(
+    spec: &Spec,
+    params: &TickParams,
+    plan: &DVector<f64>,
+) -> Result<DVector<f64>, Vec<FieldError>> {
+    let f = Formulation::new(spec, params)?;
+    check_plan(&f, plan)?;
+    Ok(weighted_residuals_with(&f, plan))
+}
+
+fn weighted_residuals_with(f: &Formulation, plan: &DVector<f64>) -> DVector<f64> {
+    let (spec, params) = (f.spec, f.params);
+    let traj = simulate_with(f, plan);
+    let m = &f.model;
+    let dt = spec.horizon.dt;
+    let cost = &spec.cost;
+    let reg = &cost.regularization;
+    let n = f.n();
+    let mut R = Vec::new();
+    for k in 1..=f.N() {
+        let Theta = &traj.Theta[k];
+        let tau1 = f.tau(plan, k as isize - 1);
+        let tau2 = f.tau(plan, k as isize - 2);
+        let (Q, Q_dot, Q_ddot) = (params.Q(k), params.Q_dot(k), params.Q_ddot(k));
+        let Theta_dot = m.derivative(Theta, &tau1, &Q);
+        let tau_dot = (&tau1 - &tau2) / dt;
+        let Theta_ddot = &m.A_star * &Theta_dot + &m.B_star * &tau_dot + &m.G_star * &Q_dot;
+        let r = &f.P * (Theta - &Q) - &params.w_task[k - 1];
+        push_weighted(&mut R, &r, &f.task_weight(&cost.task, k), dt);
+        if let Some(tw) = &cost.task_rate {
+            let r1 = &f.P * (&Theta_dot - &Q_dot) - &params.w_task_dot[k - 1];
+            push_weighted(&mut R, &r1, &f.task_weight(tw, k), dt);
+        }
+        if let Some(tw) = &cost.task_accel {
+            let r2 = &f.P * (&Theta_ddot - &Q_ddot) - &params.w_task_ddot[k - 1];
+            push_weighted(&mut R, &r2, &f.task_weight(tw, k), dt);
+        }
+        let all = |v: f64| DVector::from_element(n, v);
+        push_weighted(&mut R, &tau1, &all(reg.motor_torque), dt);
+        push_weighted(&mut R, &tau_dot, &all(reg.motor_torque_rate), dt);
+        push_weighted(
+            &mut R,
+            &Theta.rows(n, n).into_owned(),
+            &all(reg.motor_velocity),
+            dt,
+        );
+    }
+    DVector::from_vec(R)
 }
 
 /// The full objective J of the doc (eq. 26-33, with its constant), evaluated directly:
-/// simulate, then sum the stage terms from their definitions. `slacks` are the soft rows'
-/// slacks in row order (their count is [`Formulation::n_slacks`]).
+/// simulate, then sum the stage terms from their definitions,
+/// J = 1/2 |R(plan)|^2 + rho/2 |s|^2. `slacks` are the soft rows' slacks in row order
+/// (their count is [`Formulation::n_slacks`]).
 pub fn objective(
     spec: &Spec,
     params: &TickParams,
@@ -620,37 +674,8 @@ pub fn objective(
             format!("has {} entries, expected {ns}", slacks.len()),
         )]);
     }
-    let traj = simulate_with(&f, plan);
-    let m = &f.model;
-    let dt = spec.horizon.dt;
-    let cost = &spec.cost;
-    let reg = &cost.regularization;
-    let n = f.n();
-    let mut J = 0.0;
-    for k in 1..=f.N() {
-        let Theta = &traj.Theta[k];
-        let tau1 = f.tau(plan, k as isize - 1);
-        let tau2 = f.tau(plan, k as isize - 2);
-        let (Q, Q_dot, Q_ddot) = (params.Q(k), params.Q_dot(k), params.Q_ddot(k));
-        let Theta_dot = m.derivative(Theta, &tau1, &Q);
-        let tau_dot = (&tau1 - &tau2) / dt;
-        let Theta_ddot = &m.A_star * &Theta_dot + &m.B_star * &tau_dot + &m.G_star * &Q_dot;
-        let r = &f.P * (Theta - &Q) - &params.w_task[k - 1];
-        let mut stage = quad(&r, &f.task_weight(&cost.task, k));
-        if let Some(tw) = &cost.task_rate {
-            let r1 = &f.P * (&Theta_dot - &Q_dot) - &params.w_task_dot[k - 1];
-            stage += quad(&r1, &f.task_weight(tw, k));
-        }
-        if let Some(tw) = &cost.task_accel {
-            let r2 = &f.P * (&Theta_ddot - &Q_ddot) - &params.w_task_ddot[k - 1];
-            stage += quad(&r2, &f.task_weight(tw, k));
-        }
-        stage += reg.motor_torque * tau1.norm_squared()
-            + reg.motor_torque_rate * tau_dot.norm_squared()
-            + reg.motor_velocity * Theta.rows(n, n).norm_squared();
-        J += 0.5 * dt * stage;
-    }
-    Ok(J + 0.5 * spec.constraints.soft_weight * slacks.norm_squared())
+    let R = weighted_residuals_with(&f, plan);
+    Ok(0.5 * R.norm_squared() + 0.5 * spec.constraints.soft_weight * slacks.norm_squared())
 }
 
 /// tau_d, tau_d_dot, tau_d_ddot at stages 0..N (docs "Outputs of a solve").

@@ -22,6 +22,8 @@ pub struct ReferenceQp {
     /// The constant of the full objective J.
     pub c: f64,
     Theta_0: DVector<f64>,
+    /// Solver units: v = scale .* v_solver (see [`ReferenceQp::solve`]).
+    scale: Vec<f64>,
 }
 
 /// Result of solving the reference.
@@ -37,6 +39,8 @@ pub struct ReferenceSolution {
     /// The full objective J with its constant.
     pub objective: f64,
     pub iterations: u32,
+    /// Whether the interior-point iterate was replaced by the exact active-set solution.
+    pub polished: bool,
 }
 
 impl ReferenceQp {
@@ -65,6 +69,7 @@ impl ReferenceQp {
             qp: SparseQp::default(),
             c: 0.0,
             Theta_0: params.Theta_0(),
+            scale: Vec::new(),
         };
         let nv = r.n_vars();
         r.qp.n = nv;
@@ -153,7 +158,50 @@ impl ReferenceQp {
                 }
             }
         }
+        // Each state in units of its response to one interval of unit torque (the rows of
+        // B_d): the task terms weigh the states ~1e8 times more than the inputs, and in these
+        // units the KKT system of the states-as-variables form is ~1e6 times better
+        // conditioned. Inputs and slacks keep their units.
+        let mut scale = vec![1.0; nv];
+        for k in 1..=N {
+            for i in 0..2 * n {
+                let b = d.B_d.row(i).abs().max();
+                if b > 0.0 && b.is_finite() {
+                    scale[r.theta_col(k) + i] = b;
+                }
+            }
+        }
+        r.scale = scale;
         Ok(r)
+    }
+
+    /// The problem in solver units v = scale .* v_solver.
+    fn scaled(&self) -> SparseQp {
+        let s = &self.scale;
+        SparseQp {
+            n: self.qp.n,
+            P: self
+                .qp
+                .P
+                .iter()
+                .map(|&(i, j, v)| (i, j, v * s[i] * s[j]))
+                .collect(),
+            q: self.qp.q.iter().zip(s).map(|(q, s)| q * s).collect(),
+            A_eq: self
+                .qp
+                .A_eq
+                .iter()
+                .map(|&(r, c, v)| (r, c, v * s[c]))
+                .collect(),
+            b_eq: self.qp.b_eq.clone(),
+            A_in: self
+                .qp
+                .A_in
+                .iter()
+                .map(|&(r, c, v)| (r, c, v * s[c]))
+                .collect(),
+            b_in: self.qp.b_in.clone(),
+        }
     }
 
     /// A stage map in the stage's own variables: (global columns, local matrix, constant);
@@ -240,11 +288,21 @@ impl ReferenceQp {
 
     /// Solves with clarabel.
     pub fn solve(&self) -> ReferenceSolution {
-        let res = self.qp.solve();
+        // Scaled units first; if that does not end in an exactly polished point, the
+        // physical units (either may be the better conditioned one for a given instance).
+        let mut res = self.scaled().solve();
+        let mut scale = self.scale.clone();
+        if !res.polished {
+            let plain = self.qp.solve();
+            if plain.polished || (plain.status.is_solved() && !res.status.is_solved()) {
+                res = plain;
+                scale = vec![1.0; self.scale.len()];
+            }
+        }
         let (n, N) = (self.n, self.N);
         let nv = self.n_vars();
         let v = if res.x.len() == nv {
-            DVector::from_vec(res.x)
+            DVector::from_iterator(nv, res.x.iter().zip(&scale).map(|(x, s)| x * s))
         } else {
             DVector::zeros(nv)
         };
@@ -264,6 +322,7 @@ impl ReferenceQp {
             states,
             objective,
             iterations: res.iterations,
+            polished: res.polished,
         }
     }
 }
@@ -285,6 +344,7 @@ pub fn solve(spec: &Spec, params: &TickParams) -> ReferenceSolution {
             states: Vec::new(),
             objective: f64::NAN,
             iterations: 0,
+            polished: false,
         },
     }
 }

@@ -1,5 +1,12 @@
 //! A QP in triplet form solved with clarabel: minimize 1/2 x'Px + q'x subject to
 //! A_eq x = b_eq (ZeroCone) and A_in x <= b_in (NonnegativeCone on b_in - A_in x).
+//!
+//! The interior-point solution is then polished: with the active set read off the
+//! complementarity pairs, the equality-constrained QP on that set is solved exactly (dense
+//! KKT system) and kept if it is primal and dual feasible. The plans of these problems are
+//! weakly determined in some directions (the Hessian's smallest eigenvalues are the small
+//! regularization weights), so the interior-point iterate alone is accurate in the
+//! objective but not to 1e-6 in the plan.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -29,6 +36,8 @@ pub struct ClarabelResult {
     pub status: SolveStatus,
     pub x: Vec<f64>,
     pub iterations: u32,
+    /// Whether the active-set polish replaced the interior-point iterate.
+    pub polished: bool,
 }
 
 fn csc(m: usize, n: usize, t: &[(usize, usize, f64)]) -> CscMatrix<f64> {
@@ -42,9 +51,23 @@ fn csc(m: usize, n: usize, t: &[(usize, usize, f64)]) -> CscMatrix<f64> {
     )
 }
 
+/// Bound on the working-set changes of the polish.
+const POLISH_ROUNDS: usize = 60;
+
+/// The raw interior-point result.
+struct Ipm {
+    status: SolverStatus,
+    x: Vec<f64>,
+    /// Cone slacks and duals of the inequality rows (after the equality rows).
+    s: Vec<f64>,
+    z: Vec<f64>,
+    /// Duals of the equality rows.
+    y: Vec<f64>,
+    iterations: u32,
+}
+
 impl SparseQp {
-    /// Solves with tight tolerances (1e-10 on gap and feasibility), verbose off.
-    pub fn solve(&self) -> ClarabelResult {
+    fn check(&self) -> Result<(), String> {
         let n = self.n;
         let (m_eq, m_in) = (self.b_eq.len(), self.b_in.len());
         let in_range = |t: &Triplets, rows: usize| t.iter().all(|e| e.0 < rows && e.1 < n);
@@ -54,7 +77,7 @@ impl SparseQp {
             || !in_range(&self.A_eq, m_eq)
             || !in_range(&self.A_in, m_in)
         {
-            return failed("inconsistent QP dimensions");
+            return Err("inconsistent QP dimensions".into());
         }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         let finite_t = |t: &Triplets| t.iter().all(|e| e.2.is_finite());
@@ -65,8 +88,20 @@ impl SparseQp {
             && finite_t(&self.A_eq)
             && finite_t(&self.A_in))
         {
-            return failed("non-finite QP data");
+            return Err("non-finite QP data".into());
         }
+        Ok(())
+    }
+
+    /// `exact`: for the equality-only solves of the polish, near-zero static regularization
+    /// and more iterative refinement (the flat directions of the plan need it).
+    fn ipm(&self, exact: bool) -> Result<Ipm, String> {
+        self.ipm_with(exact, 1e-10)
+    }
+
+    fn ipm_with(&self, exact: bool, tol: f64) -> Result<Ipm, String> {
+        let n = self.n;
+        let (m_eq, m_in) = (self.b_eq.len(), self.b_in.len());
         let P = csc(n, n, &self.P);
         let mut A = self.A_eq.clone();
         A.extend(self.A_in.iter().map(|&(r, c, v)| (r + m_eq, c, v)));
@@ -79,25 +114,58 @@ impl SparseQp {
         if m_in > 0 {
             cones.push(SupportedConeT::NonnegativeConeT(m_in));
         }
-        let settings = match DefaultSettingsBuilder::default()
+        let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .max_iter(200)
-            .tol_gap_abs(1e-10)
-            .tol_gap_rel(1e-10)
-            .tol_feas(1e-10)
-            .tol_ktratio(1e-8)
+            .tol_gap_abs(tol)
+            .tol_gap_rel(tol)
+            .tol_feas(tol)
+            .static_regularization_constant(if exact { 1e-14 } else { 1e-8 })
+            .iterative_refinement_max_iter(if exact { 50 } else { 10 })
+            .iterative_refinement_reltol(if exact { 1e-15 } else { 1e-13 })
+            .iterative_refinement_abstol(if exact { 1e-15 } else { 1e-12 })
+            .iterative_refinement_stop_ratio(if exact { 1.0 } else { 5.0 })
             .build()
-        {
-            Ok(s) => s,
-            Err(e) => return failed(&format!("clarabel settings: {e}")),
-        };
-        let mut solver = match DefaultSolver::new(&P, &self.q, &A, &b, &cones, settings) {
-            Ok(s) => s,
-            Err(e) => return failed(&format!("clarabel setup: {e}")),
-        };
+            .map_err(|e| format!("clarabel settings: {e}"))?;
+        let mut solver = DefaultSolver::new(&P, &self.q, &A, &b, &cones, settings)
+            .map_err(|e| format!("clarabel setup: {e}"))?;
         solver.solve();
         let sol = &solver.solution;
-        let status = match sol.status {
+        Ok(Ipm {
+            status: sol.status,
+            x: sol.x.clone(),
+            s: sol.s[m_eq..].to_vec(),
+            z: sol.z[m_eq..].to_vec(),
+            y: sol.z[..m_eq].to_vec(),
+            iterations: sol.iterations,
+        })
+    }
+
+    /// Solves with tight tolerances (1e-10 on gap and feasibility), verbose off, then
+    /// polishes.
+    pub fn solve(&self) -> ClarabelResult {
+        if let Err(e) = self.check() {
+            return failed(&e);
+        }
+        let mut ipm = match self.ipm(false) {
+            Ok(r) => r,
+            Err(e) => return failed(&e),
+        };
+        if !matches!(
+            ipm.status,
+            SolverStatus::Solved
+                | SolverStatus::PrimalInfeasible
+                | SolverStatus::AlmostPrimalInfeasible
+        ) {
+            // Stalled at the tight tolerances: clarabel's defaults, then the polish.
+            if let Ok(loose) = self.ipm_with(false, 1e-8)
+                && (loose.status == SolverStatus::Solved
+                    || ipm.status != SolverStatus::AlmostSolved)
+            {
+                ipm = loose;
+            }
+        }
+        let status = match ipm.status {
             SolverStatus::Solved => SolveStatus::Solved,
             SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -105,11 +173,119 @@ impl SparseQp {
             }
             other => SolveStatus::Failed(format!("clarabel: {other:?}")),
         };
+        let mut x = ipm.x.clone();
+        let mut polished = false;
+        let mut status = status;
+        if status.is_solved()
+            && let Some(p) = self.polish(&ipm.s, &ipm.z)
+        {
+            // The polished point satisfies the KKT conditions exactly: solved, even when
+            // the interior-point iterate only reached the reduced tolerances.
+            x = p;
+            polished = true;
+            status = SolveStatus::Solved;
+        }
         ClarabelResult {
             status,
-            x: sol.x.clone(),
-            iterations: sol.iterations,
+            x,
+            iterations: ipm.iterations,
+            polished,
         }
+    }
+
+    /// Active-set polish: start from the rows whose dual exceeds their slack, solve the
+    /// equality-constrained QP on the working set, add violated rows and drop rows with
+    /// negative multipliers, one change per round, at most [`POLISH_ROUNDS`] rounds. Returns x once it satisfies every row (to
+    /// 1e-9 of the row's scale) with multipliers >= 0.
+    fn polish(&self, slack: &[f64], dual: &[f64]) -> Option<Vec<f64>> {
+        self.polish_with(slack, dual, true, 10)
+            .or_else(|| self.polish_with(slack, dual, false, POLISH_ROUNDS))
+    }
+
+    fn polish_with(
+        &self,
+        slack: &[f64],
+        dual: &[f64],
+        bulk: bool,
+        rounds: usize,
+    ) -> Option<Vec<f64>> {
+        let m_in = self.b_in.len();
+        let m_eq = self.b_eq.len();
+        let mut row_norm = vec![0.0f64; m_in];
+        for &(r, _, v) in &self.A_in {
+            row_norm[r] = row_norm[r].max(v.abs());
+        }
+        let mut active: Vec<bool> = (0..m_in).map(|i| dual[i] > slack[i]).collect();
+        for _ in 0..rounds {
+            let rows: Vec<usize> = (0..m_in).filter(|&i| active[i]).collect();
+            let mut index = vec![usize::MAX; m_in];
+            for (a, &i) in rows.iter().enumerate() {
+                index[i] = m_eq + a;
+            }
+            let mut eq = SparseQp {
+                n: self.n,
+                P: self.P.clone(),
+                q: self.q.clone(),
+                A_eq: self.A_eq.clone(),
+                b_eq: self.b_eq.clone(),
+                ..SparseQp::default()
+            };
+            for &(r, c, v) in &self.A_in {
+                if index[r] != usize::MAX {
+                    eq.A_eq.push((index[r], c, v));
+                }
+            }
+            eq.b_eq.extend(rows.iter().map(|&i| self.b_in[i]));
+            let res = eq.ipm(true).ok()?;
+            if res.status != SolverStatus::Solved {
+                return None;
+            }
+            let x = res.x;
+            let xmax = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let mut Ax = vec![0.0; m_in];
+            for &(r, c, v) in &self.A_in {
+                Ax[r] += v * x[c];
+            }
+            // Scale of the inequality multipliers (the dynamics' multipliers can be far larger).
+            let ymax = res.y[m_eq..].iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            // Bulk: every violated row enters and every negative multiplier leaves. Else one
+            // change per round: the most negative multiplier leaves, else the most violated
+            // row enters.
+            let mut drop: Option<(usize, f64)> = None;
+            let mut add: Option<(usize, f64)> = None;
+            let mut changes = Vec::new();
+            for i in 0..m_in {
+                if index[i] == usize::MAX {
+                    let scale = 1.0 + self.b_in[i].abs() + row_norm[i] * xmax;
+                    let v = (Ax[i] - self.b_in[i]) / scale;
+                    if v > 1e-9 {
+                        changes.push(i);
+                        if add.is_none_or(|(_, w)| v > w) {
+                            add = Some((i, v));
+                        }
+                    }
+                } else {
+                    let y = res.y[index[i]] / ymax;
+                    if y < -1e-9 {
+                        changes.push(i);
+                        if drop.is_none_or(|(_, w)| y < w) {
+                            drop = Some((i, y));
+                        }
+                    }
+                }
+            }
+            if changes.is_empty() {
+                return Some(x);
+            }
+            if bulk {
+                for i in changes {
+                    active[i] = !active[i];
+                }
+            } else if let Some((i, _)) = drop.or(add) {
+                active[i] = !active[i];
+            }
+        }
+        None
     }
 }
 
@@ -118,5 +294,6 @@ fn failed(msg: &str) -> ClarabelResult {
         status: SolveStatus::Failed(msg.to_string()),
         x: Vec::new(),
         iterations: 0,
+        polished: false,
     }
 }
