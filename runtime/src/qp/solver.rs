@@ -31,7 +31,7 @@ impl<S: Storage> QpSolver<S> {
         let (n, m) = (storage.n(), storage.m());
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 24] = [
+            let checks: [(&'static str, usize, usize); 25] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -54,6 +54,7 @@ impl<S: Storage> QpSolver<S> {
                 ("bstate", w.bstate.len(), n),
                 ("Ax", w.Ax.len(), m),
                 ("rnorm", w.rnorm.len(), m),
+                ("rpath", w.rpath.len(), m),
                 ("y", w.y.len(), m),
                 ("rstate", w.rstate.len(), m),
             ];
@@ -233,6 +234,7 @@ impl<S: Storage> QpSolver<S> {
             m,
             q: 0,
             iter: 0,
+            path: 0.0,
             s: &self.settings,
             H: data.H,
             f: data.f,
@@ -261,6 +263,9 @@ struct Kernel<'a> {
     m: usize,
     q: usize,
     iter: usize,
+    /// Length of the path x has travelled (sum of step norms): a row whose distance to its
+    /// sides at its last evaluation exceeds the path since then cannot be violated.
+    path: f64,
     s: &'a Settings,
     H: &'a [f64],
     f: &'a [f64],
@@ -457,6 +462,8 @@ impl Kernel<'_> {
     fn iterate(&mut self) -> Status {
         let n = self.n;
         let mut refined = false;
+        self.path = 0.0;
+        self.w.rpath.fill(f64::NEG_INFINITY);
         loop {
             let Some((p, side)) = self.most_violated() else {
                 if refined {
@@ -464,7 +471,7 @@ impl Kernel<'_> {
                 }
                 // Recompute x and multipliers from the working set to shed the drift of the
                 // incremental updates, then check once more.
-                self.equality_solve();
+                self.equality_solve_tracked();
                 let tol = self.s.dual_tol * self.max_multiplier().max(1.0);
                 if let Some(k) = self.most_negative_multiplier(tol) {
                     if self.iter >= self.s.max_iter {
@@ -472,7 +479,7 @@ impl Kernel<'_> {
                     }
                     self.iter += 1;
                     self.drop_constraint(k);
-                    self.equality_solve();
+                    self.equality_solve_tracked();
                     continue;
                 }
                 refined = true;
@@ -528,6 +535,7 @@ impl Kernel<'_> {
                 let t = t1.min(t2);
                 if !dependent {
                     axpy(t, self.w.z, self.w.x);
+                    self.path += t * libm::sqrt(dot(self.w.z, self.w.z));
                 }
                 for j in 0..q {
                     self.w.uact[j] -= t * self.w.r[j];
@@ -581,8 +589,23 @@ impl Kernel<'_> {
             if nrm == 0.0 || (!finite(lo) && !finite(hi)) {
                 continue;
             }
+            let since = self.path - self.w.rpath[i];
+            if since.is_finite() {
+                let v = self.w.Ax[i];
+                let mut margin = f64::INFINITY;
+                if finite(lo) {
+                    margin = v - lo;
+                }
+                if finite(hi) {
+                    margin = margin.min(hi - v);
+                }
+                if margin > since * nrm {
+                    continue;
+                }
+            }
             let v = dot(&self.A[i * n..(i + 1) * n], x);
             self.w.Ax[i] = v;
+            self.w.rpath[i] = self.path;
             if finite(lo) && lo - v > 0.0 {
                 let scale = nrm.max(lo.abs());
                 let viol = (lo - v) / scale;
@@ -735,6 +758,20 @@ impl Kernel<'_> {
         }
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+    }
+
+    /// [`Self::equality_solve`], adding the jump of x to the path.
+    fn equality_solve_tracked(&mut self) {
+        self.w.z.copy_from_slice(self.w.x);
+        self.equality_solve();
+        let jump: f64 = self
+            .w
+            .x
+            .iter()
+            .zip(self.w.z.iter())
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
+        self.path += libm::sqrt(jump);
     }
 
     fn max_multiplier(&self) -> f64 {

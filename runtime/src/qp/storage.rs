@@ -27,7 +27,7 @@ pub struct QpDataRef<'a> {
     pub u: &'a [f64],
 }
 
-/// The kernel's workspace (lengths: Jt, R n*n; x..warm_side n; Ax, rnorm, y, rstate m).
+/// The kernel's workspace (lengths: Jt, R n*n; x..warm_side n; Ax, rnorm, rpath, y, rstate m).
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
@@ -45,6 +45,7 @@ pub struct Work<'a> {
     pub(crate) bstate: &'a mut [i8],
     pub(crate) Ax: &'a mut [f64],
     pub(crate) rnorm: &'a mut [f64],
+    pub(crate) rpath: &'a mut [f64],
     pub(crate) y: &'a mut [f64],
     pub(crate) rstate: &'a mut [i8],
 }
@@ -107,6 +108,7 @@ macro_rules! parts_impl {
                     bstate: &mut self.bstate[..],
                     Ax: &mut self.Ax[..],
                     rnorm: &mut self.rnorm[..],
+                    rpath: &mut self.rpath[..],
                     y: &mut self.y[..],
                     rstate: &mut self.rstate[..],
                 },
@@ -145,7 +147,7 @@ macro_rules! flat_array {
 }
 
 /// Fixed-size storage for N variables and M rows: plain arrays, no heap. Large (about
-/// 8 (3 N^2 + N M) bytes): keep it in a `Box`, a static or a long-lived struct.
+/// 8 (3 N^2 + N M + 5 M) bytes): keep it in a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize> {
     H: [[f64; N]; N],
@@ -170,6 +172,7 @@ pub struct ArrayStorage<const N: usize, const M: usize> {
     bstate: [i8; N],
     Ax: [f64; M],
     rnorm: [f64; M],
+    rpath: [f64; M],
     y: [f64; M],
     rstate: [i8; M],
 }
@@ -200,6 +203,7 @@ impl<const N: usize, const M: usize> ArrayStorage<N, M> {
             bstate: [0; N],
             Ax: [0.0; M],
             rnorm: [0.0; M],
+            rpath: [0.0; M],
             y: [0.0; M],
             rstate: [0; M],
         }
@@ -268,6 +272,7 @@ mod vec_storage {
         bstate: Vec<i8>,
         Ax: Vec<f64>,
         rnorm: Vec<f64>,
+        rpath: Vec<f64>,
         y: Vec<f64>,
         rstate: Vec<i8>,
     }
@@ -300,6 +305,7 @@ mod vec_storage {
                 bstate: vec![0; n],
                 Ax: vec![0.0; m],
                 rnorm: vec![0.0; m],
+                rpath: vec![0.0; m],
                 y: vec![0.0; m],
                 rstate: vec![0; m],
             }
