@@ -218,3 +218,49 @@ fn setup_errors() {
     assert_eq!(s.solve(), Status::Solved);
     assert!((s.x()[1] - 0.75).abs() < 1e-14);
 }
+
+/// Hock-Schittkowski 21 and 35 (classic small QPs with published optima).
+#[test]
+fn hock_schittkowski_21_and_35() {
+    // HS21: min 0.01 x1^2 + x2^2 - 100 s.t. 10 x1 - x2 >= 10, 2 <= x1 <= 50, -50 <= x2 <= 50;
+    // x* = (2, 0), f* = -99.96 (the constant -100 is added here).
+    let p = Problem {
+        n: 2,
+        m: 1,
+        H: vec![0.02, 0.0, 0.0, 2.0],
+        f: vec![0.0, 0.0],
+        lb: vec![2.0, -50.0],
+        ub: vec![50.0, 50.0],
+        A: vec![10.0, -1.0],
+        l: vec![10.0],
+        u: vec![f64::INFINITY],
+    };
+    let mut s = kernel(&p, Settings::default());
+    assert_eq!(s.solve(), Status::Solved);
+    assert!(
+        (s.x()[0] - 2.0).abs() < 1e-12 && s.x()[1].abs() < 1e-12,
+        "{:?}",
+        s.x()
+    );
+    assert!((s.objective() - 100.0 + 99.96).abs() < 1e-12);
+    // HS35: min 9 - 8x1 - 6x2 - 4x3 + 2x1^2 + 2x2^2 + x3^2 + 2x1x2 + 2x1x3
+    // s.t. x1 + x2 + 2x3 <= 3, x >= 0; x* = (4/3, 7/9, 4/9), f* = 1/9.
+    let p = Problem {
+        n: 3,
+        m: 1,
+        H: vec![4.0, 2.0, 2.0, 2.0, 4.0, 0.0, 2.0, 0.0, 2.0],
+        f: vec![-8.0, -6.0, -4.0],
+        lb: vec![0.0; 3],
+        ub: vec![f64::INFINITY; 3],
+        A: vec![1.0, 1.0, 2.0],
+        l: vec![f64::NEG_INFINITY],
+        u: vec![3.0],
+    };
+    let mut s = kernel(&p, Settings::default());
+    assert_eq!(s.solve(), Status::Solved);
+    for (a, b) in s.x().iter().zip([4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0]) {
+        assert!((a - b).abs() < 1e-12, "{:?}", s.x());
+    }
+    assert!((s.objective() + 9.0 - 1.0 / 9.0).abs() < 1e-12);
+    assert!((s.row_duals()[0] - 2.0 / 9.0).abs() < 1e-12);
+}

@@ -163,3 +163,50 @@ fn infeasible_problems_are_detected() {
         }
     }
 }
+
+#[test]
+fn semidefinite_hessians_with_proximal_iterations() {
+    let mut rng = rng(4);
+    let settings = mpc_runtime::qp::SettingsBuilder::default()
+        .prox(1e-4)
+        .build()
+        .unwrap();
+    for &(n, reps) in &[(3usize, 10usize), (6, 10), (12, 6), (25, 3)] {
+        for rep in 0..reps {
+            let mut p = random_problem(
+                &mut rng,
+                n,
+                2 * n,
+                Shape {
+                    bounds: true,
+                    ..Shape::default()
+                },
+            );
+            // Rank n/2 (possibly 1): singular, the box keeps the problem bounded.
+            let r = (n / 2).max(1);
+            let V: Vec<f64> = (0..n * r).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+            for i in 0..n {
+                p.lb[i] = p.lb[i].max(-3.0);
+                p.ub[i] = p.ub[i].min(3.0);
+                for j in 0..n {
+                    p.H[i * n + j] = (0..r).map(|k| V[i * r + k] * V[j * r + k]).sum();
+                }
+            }
+            let label = format!("psd n={n} rep={rep}");
+            let mut plain = kernel(&p, Settings::default());
+            assert_eq!(plain.solve(), Status::NumericalError, "{label}");
+            let mut s = kernel(&p, settings);
+            let st = s.solve();
+            let (rst, _, objr) = clarabel(&p);
+            assert_eq!(rst, RefStatus::Solved, "{label}");
+            assert_eq!(st, Status::Solved, "{label}");
+            let obj = s.objective();
+            assert!(
+                (obj - objr).abs() <= 1e-6 * (1.0 + objr.abs()),
+                "{label}: {obj} vs {objr}"
+            );
+            let kkt = kkt_residual(&p, s.x(), s.row_duals(), s.bound_duals());
+            assert!(kkt < 1e-6, "{label}: KKT {kkt:e}");
+        }
+    }
+}

@@ -45,6 +45,9 @@ pub(crate) fn two_rows(mat: &mut [f64], n: usize, j: usize) -> (&mut [f64], &mut
     (a, b)
 }
 
+/// A pivot below -NEGATIVE_PIVOT times the largest diagonal entry means H is indefinite.
+const NEGATIVE_PIVOT: f64 = 1e-8;
+
 /// Outcome of the factorization.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Factor {
@@ -53,15 +56,17 @@ pub(crate) enum Factor {
     Singular,
 }
 
-/// L^-1 of H = LL' into `out` (row-major, lower triangle; the upper part zeroed), reading the
-/// lower triangle of H. `tmp` has length n.
+/// L^-1 of H + shift I = LL' into `out` (row-major, lower triangle; the upper part zeroed),
+/// reading the lower triangle of H. `tmp` has length n.
 pub(crate) fn cholesky_inverse(
     H: &[f64],
+    shift: f64,
     n: usize,
     out: &mut [f64],
     tmp: &mut [f64],
     pivot_tol: f64,
 ) -> Factor {
+    let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
     // Cholesky, row by row: L[i][j] = (H[i][j] - L[i][..j] . L[j][..j]) / L[j][j].
     for i in 0..n {
         for j in 0..=i {
@@ -72,13 +77,20 @@ pub(crate) fn cholesky_inverse(
             } else {
                 &li[..j]
             };
-            let s = H[i * n + j] - dot(&li[..j], lj);
+            let h = if i == j {
+                H[i * n + j] + shift
+            } else {
+                H[i * n + j]
+            };
+            let s = h - dot(&li[..j], lj);
             if j < i {
                 li[j] = s / done[j * n + j];
             } else {
-                let hii = H[i * n + i];
+                let hii = h;
                 if s <= pivot_tol * hii.abs() || s.is_nan() {
-                    return if s < -pivot_tol * hii.abs().max(f64::MIN_POSITIVE) || hii < 0.0 {
+                    // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
+                    // clearly negative pivot proves indefiniteness.
+                    return if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
                         Factor::NotConvex
                     } else {
                         Factor::Singular
@@ -122,7 +134,7 @@ mod tests {
         let mut Li = [0.0; 9];
         let mut tmp = [0.0; 3];
         assert_eq!(
-            cholesky_inverse(&H, 3, &mut Li, &mut tmp, 1e-14),
+            cholesky_inverse(&H, 0.0, 3, &mut Li, &mut tmp, 1e-14),
             Factor::Ok
         );
         for i in 0..3 {
@@ -139,12 +151,12 @@ mod tests {
         }
         let indefinite = [1.0, 2.0, 2.0, 1.0];
         assert_eq!(
-            cholesky_inverse(&indefinite, 2, &mut Li[..4], &mut tmp, 1e-14),
+            cholesky_inverse(&indefinite, 0.0, 2, &mut Li[..4], &mut tmp, 1e-14),
             Factor::NotConvex
         );
         let singular = [1.0, 1.0, 1.0, 1.0];
         assert_eq!(
-            cholesky_inverse(&singular, 2, &mut Li[..4], &mut tmp, 1e-14),
+            cholesky_inverse(&singular, 0.0, 2, &mut Li[..4], &mut tmp, 1e-14),
             Factor::Singular
         );
     }

@@ -28,6 +28,12 @@ pub struct Settings {
     /// Cholesky pivots below `pivot_tol * H_jj` mean a singular (or, if clearly negative, an
     /// indefinite) H.
     pub pivot_tol: f64,
+    /// Proximal regularization for a singular (positive semidefinite) H: if > 0 and H is
+    /// numerically singular, proximal-point iterations
+    /// `x+ = argmin f(x) + prox/2 |x - x_k|^2` (each warm-started, one factorization of
+    /// H + prox I) run until x moves less than `primal_tol (1 + |x|)`. 0 (the default)
+    /// reports a singular H as `NumericalError` instead. Try 1e-6 times the scale of H.
+    pub prox: f64,
 }
 
 impl Default for Settings {
@@ -38,6 +44,7 @@ impl Default for Settings {
             dual_tol: 1e-12,
             dependency_tol: 1e-14,
             pivot_tol: 1e-14,
+            prox: 0.0,
         }
     }
 }
@@ -70,7 +77,12 @@ impl SettingsBuilder {
         self
     }
 
-    /// Checks every tolerance is a finite number in (0, 1).
+    pub fn prox(mut self, v: f64) -> Self {
+        self.settings.prox = v;
+        self
+    }
+
+    /// Checks every tolerance is a finite number in (0, 1) and prox a finite number >= 0.
     pub fn build(self) -> Result<Settings, SetupError> {
         let s = self.settings;
         for (name, v) in [
@@ -85,6 +97,12 @@ impl SettingsBuilder {
                     message: "must be a number in (0, 1)",
                 });
             }
+        }
+        if !(s.prox >= 0.0 && s.prox.is_finite()) {
+            return Err(SetupError::Setting {
+                name: "prox",
+                message: "must be a finite number >= 0",
+            });
         }
         Ok(s)
     }

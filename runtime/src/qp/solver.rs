@@ -31,7 +31,7 @@ impl<S: Storage> QpSolver<S> {
         let (n, m) = (storage.n(), storage.m());
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 25] = [
+            let checks: [(&'static str, usize, usize); 27] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -47,6 +47,8 @@ impl<S: Storage> QpSolver<S> {
                 ("r", w.r.len(), n),
                 ("uact", w.uact.len(), n),
                 ("zb", w.zb.len(), n),
+                ("feff", w.feff.len(), n),
+                ("xprev", w.xprev.len(), n),
                 ("act_id", w.act_id.len(), n),
                 ("act_side", w.act_side.len(), n),
                 ("warm_id", w.warm_id.len(), n),
@@ -235,6 +237,7 @@ impl<S: Storage> QpSolver<S> {
             q: 0,
             iter: 0,
             path: 0.0,
+            prox: 0.0,
             s: &self.settings,
             H: data.H,
             f: data.f,
@@ -266,6 +269,8 @@ struct Kernel<'a> {
     /// Length of the path x has travelled (sum of step norms): a row whose distance to its
     /// sides at its last evaluation exceeds the path since then cannot be violated.
     path: f64,
+    /// The proximal weight in use (0: plain solve with f; else the linear term is feff).
+    prox: f64,
     s: &'a Settings,
     H: &'a [f64],
     f: &'a [f64],
@@ -416,7 +421,15 @@ impl Kernel<'_> {
                 return st;
             }
         };
-        match cholesky_inverse(self.H, n, self.w.Jt, self.w.d, self.s.pivot_tol) {
+        self.prox = 0.0;
+        let mut factor = cholesky_inverse(self.H, 0.0, n, self.w.Jt, self.w.d, self.s.pivot_tol);
+        if factor == Factor::Singular && self.s.prox > 0.0 {
+            self.prox = self.s.prox;
+            self.w.xprev.fill(0.0);
+            self.w.feff.copy_from_slice(self.f);
+            factor = cholesky_inverse(self.H, self.prox, n, self.w.Jt, self.w.d, self.s.pivot_tol);
+        }
+        match factor {
             Factor::Ok => {}
             Factor::NotConvex => {
                 self.w.x.fill(0.0);
@@ -453,7 +466,35 @@ impl Kernel<'_> {
             self.finish_duals();
             return Status::PrimalInfeasible { blocking: a };
         }
-        let status = self.iterate();
+        let mut status = self.iterate();
+        while self.prox > 0.0 && status == Status::Solved {
+            // Proximal point: stop when x no longer moves, else recentre at x.
+            let (mut dx, mut xn) = (0.0f64, 0.0f64);
+            for (a, b) in self.w.x.iter().zip(self.w.xprev.iter()) {
+                dx = dx.max((a - b).abs());
+                xn = xn.max(a.abs());
+            }
+            if dx <= self.s.primal_tol * (1.0 + xn) {
+                break;
+            }
+            if self.iter >= self.s.max_iter {
+                status = Status::MaxIterations;
+                break;
+            }
+            self.iter += 1;
+            self.w.xprev.copy_from_slice(self.w.x);
+            for ((fe, f), x) in self.w.feff.iter_mut().zip(self.f).zip(self.w.xprev.iter()) {
+                *fe = f - self.prox * x;
+            }
+            // The factorization of the working set does not depend on f: only x and the
+            // multipliers change.
+            self.equality_solve();
+            while let Some(k) = self.most_negative_multiplier(0.0) {
+                self.drop_constraint(k);
+                self.equality_solve();
+            }
+            status = self.iterate();
+        }
         self.finish_duals();
         status
     }
@@ -736,6 +777,7 @@ impl Kernel<'_> {
     /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f).
     fn equality_solve(&mut self) {
         let (n, q) = (self.n, self.q);
+        let f: &[f64] = if self.prox > 0.0 { self.w.feff } else { self.f };
         // d[..q] = R^-T b (forward substitution), d[q..] = -J2' f.
         for k in 0..q {
             let b = self.rhs(self.w.act_id[k], self.w.act_side[k]);
@@ -744,7 +786,7 @@ impl Kernel<'_> {
             self.w.d[k] = v;
         }
         for j in q..n {
-            self.w.d[j] = -dot(&self.w.Jt[j * n..(j + 1) * n], self.f);
+            self.w.d[j] = -dot(&self.w.Jt[j * n..(j + 1) * n], f);
         }
         self.w.x.fill(0.0);
         for j in 0..n {
@@ -754,7 +796,7 @@ impl Kernel<'_> {
             }
         }
         for k in 0..q {
-            self.w.d[k] += dot(&self.w.Jt[k * n..(k + 1) * n], self.f);
+            self.w.d[k] += dot(&self.w.Jt[k * n..(k + 1) * n], f);
         }
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
