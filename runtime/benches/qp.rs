@@ -209,10 +209,11 @@ fn clarabel_solve(c: &ClarabelQp) -> f64 {
     s.solution.obj_val
 }
 
-fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize) {
-    // Tick 0 gives the warm working set; tick 1 (shifted state, slightly changed H) is timed.
+/// `shift` perturbs the initial state (and H) of the timed tick relative to the tick that
+/// gives the warm working set: 0.01 is roughly 10 ms of motion, 0.05 a large jump.
+fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize, shift: f64) {
     let p0 = mpc_problem(n, m, 7, 0.0);
-    let p1 = mpc_problem(n, m, 7, 0.05);
+    let p1 = mpc_problem(n, m, 7, shift);
     let mut s0 = kernel_for(&p0);
     assert_eq!(s0.solve(), Status::Solved);
     let warm: Vec<Active> = s0.working_set().collect();
@@ -225,7 +226,7 @@ fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize) {
     let obj_ref = clarabel_solve(&cq);
     assert!((obj_ref - cold.objective()).abs() < 1e-6 * (1.0 + obj_ref.abs()));
     eprintln!(
-        "{group} n={} m={}: active {} (warm start set {}), iterations cold {} warm {}",
+        "{group} n={} m={} shift={shift}: active {} (warm start set {}), iterations cold {} warm {}",
         p1.n,
         p1.m,
         cold.working_set().count(),
@@ -234,7 +235,7 @@ fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize) {
         warm_solver.iterations()
     );
     let mut g = c.benchmark_group(group);
-    let id = format!("n{}_m{}", p1.n, p1.m);
+    let id = format!("n{}_m{}_shift{shift}", p1.n, p1.m);
     g.bench_function(BenchmarkId::new("kernel_cold", &id), |b| {
         b.iter(|| black_box(cold.solve()))
     });
@@ -251,12 +252,13 @@ fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize) {
 }
 
 fn mpc_60_280(c: &mut Criterion) {
-    bench_case(c, "mpc", 60, 280);
+    bench_case(c, "mpc", 60, 280, 0.01);
+    bench_case(c, "mpc", 60, 280, 0.05);
 }
 
 fn sweep(c: &mut Criterion) {
     for n in [24, 42, 90, 120] {
-        bench_case(c, "sweep", n, n * 14 / 3);
+        bench_case(c, "sweep", n, n * 14 / 3, 0.01);
     }
 }
 

@@ -202,11 +202,73 @@ fn semidefinite_hessians_with_proximal_iterations() {
             assert_eq!(st, Status::Solved, "{label}");
             let obj = s.objective();
             assert!(
-                (obj - objr).abs() <= 1e-6 * (1.0 + objr.abs()),
+                (obj - objr).abs() <= 1e-8 * (1.0 + objr.abs()),
                 "{label}: {obj} vs {objr}"
             );
             let kkt = kkt_residual(&p, s.x(), s.row_duals(), s.bound_duals());
             assert!(kkt < 1e-6, "{label}: KKT {kkt:e}");
         }
     }
+}
+
+#[test]
+fn badly_scaled_problems_match_clarabel() {
+    let mut rng = rng(5);
+    let (mut compared, mut clarabel_stalled) = (0, 0);
+    for &(n, reps) in &[(3usize, 12usize), (8, 10), (20, 6), (40, 3)] {
+        for rep in 0..reps {
+            let shape = Shape {
+                bounds: true,
+                equalities: if rep % 3 == 0 { 1 } else { 0 },
+                ..Shape::default()
+            };
+            let mut p = random_problem(&mut rng, n, 3 * n, shape);
+            // Variables x = D x', rows scaled by 10^[-3, 3], the objective by 10^[-2, 2].
+            let D: Vec<f64> = (0..n)
+                .map(|_| 10f64.powf(uniform(&mut rng, -1.5, 1.5)))
+                .collect();
+            let c = 10f64.powf(uniform(&mut rng, -2.0, 2.0));
+            for i in 0..n {
+                for j in 0..n {
+                    p.H[i * n + j] *= c * D[i] * D[j];
+                }
+                p.f[i] *= c * D[i];
+                p.lb[i] /= D[i];
+                p.ub[i] /= D[i];
+            }
+            for r in 0..p.m {
+                let s = 10f64.powf(uniform(&mut rng, -3.0, 3.0));
+                for j in 0..n {
+                    p.A[r * n + j] *= s * D[j];
+                }
+                for v in [&mut p.l[r], &mut p.u[r]] {
+                    if v.abs() < 1e20 {
+                        *v *= s;
+                    }
+                }
+            }
+            let label = format!("scaled n={n} rep={rep}");
+            let mut s = kernel(&p, Settings::default());
+            assert_eq!(s.solve(), Status::Solved, "{label}");
+            let kkt = kkt_residual(&p, s.x(), s.row_duals(), s.bound_duals());
+            assert!(kkt < 1e-9, "{label}: KKT {kkt:e}");
+            // Should clarabel stall on one, the kernel's KKT check above is the reference;
+            // it must not disagree when it finishes.
+            let (rst, _, objr) = clarabel(&p);
+            if rst != RefStatus::Solved {
+                clarabel_stalled += 1;
+                continue;
+            }
+            compared += 1;
+            let obj = s.objective();
+            assert!(
+                (obj - objr).abs() <= 1e-8 * (1.0 + objr.abs()),
+                "{label}: {obj} vs {objr}"
+            );
+        }
+    }
+    eprintln!(
+        "scaled problems: {compared} compared with clarabel, {clarabel_stalled} where it stalled"
+    );
+    assert!(compared > 2 * clarabel_stalled);
 }

@@ -149,7 +149,8 @@ impl<S: Storage> QpSolver<S> {
     pub fn status(&self) -> Status {
         self.status
     }
-    /// Working-set changes of the last solve.
+    /// Steps of the dual active-set loop in the last solve (adds, drops, dual steps; rebuilding
+    /// a warm working set and dropping its negative multipliers are not counted).
     pub fn iterations(&self) -> usize {
         self.iterations
     }
@@ -709,23 +710,35 @@ impl Kernel<'_> {
         }
     }
 
-    /// Appends c using d = J'n_c: rotations zero d[q+1..], R gains column d[..=q].
+    /// Appends c using d = J'n_c: a Householder reflection of rows q.. of Jt maps d[q..] to
+    /// (alpha, 0, ..), and R gains the column d[..=q]. Uses z as scratch.
     fn add_with_d(&mut self, c: usize, side: i8, mult: f64) {
         let (n, q) = (self.n, self.q);
         if q >= n {
             return;
         }
-        for j in (q + 1..n).rev() {
-            let (a, b) = (self.w.d[j - 1], self.w.d[j]);
-            if b == 0.0 {
-                continue;
+        let tail: f64 = self.w.d[q + 1..].iter().map(|v| v * v).sum();
+        if tail > 0.0 {
+            let x0 = self.w.d[q];
+            let norm = libm::sqrt(x0 * x0 + tail);
+            let alpha = if x0 > 0.0 { -norm } else { norm };
+            // v = d[q..] - alpha e1 (kept in d[q..]), tau = 2 / v'v.
+            let v0 = x0 - alpha;
+            self.w.d[q] = v0;
+            let tau = 2.0 / (v0 * v0 + tail);
+            let w = &mut *self.w.z;
+            w.fill(0.0);
+            for (k, vk) in self.w.d[q..].iter().enumerate() {
+                if *vk != 0.0 {
+                    axpy(*vk, &self.w.Jt[(q + k) * n..(q + k + 1) * n], w);
+                }
             }
-            let h = libm::hypot(a, b);
-            let (cs, sn) = (a / h, b / h);
-            self.w.d[j - 1] = h;
-            self.w.d[j] = 0.0;
-            let (r0, r1) = two_rows(self.w.Jt, n, j - 1);
-            rotate(cs, sn, r0, r1);
+            for (k, vk) in self.w.d[q..].iter().enumerate() {
+                if *vk != 0.0 {
+                    axpy(-tau * vk, w, &mut self.w.Jt[(q + k) * n..(q + k + 1) * n]);
+                }
+            }
+            self.w.d[q] = alpha;
         }
         self.w.R[q * n..q * n + q + 1].copy_from_slice(&self.w.d[..q + 1]);
         self.w.act_id[q] = c;

@@ -241,6 +241,11 @@ pub enum RefStatus {
 
 /// The clarabel reference with tightened tolerances: (status, x, objective).
 pub fn clarabel(p: &Problem) -> (RefStatus, Vec<f64>, f64) {
+    clarabel_tol(p, 1e-11)
+}
+
+/// The clarabel reference with gap and feasibility tolerances `tol`.
+pub fn clarabel_tol(p: &Problem, tol: f64) -> (RefStatus, Vec<f64>, f64) {
     let n = p.n;
     let fin = |v: f64| v.abs() < 1e20;
     let mut eq_rows: Vec<(Vec<f64>, f64)> = vec![];
@@ -293,9 +298,9 @@ pub fn clarabel(p: &Problem) -> (RefStatus, Vec<f64>, f64) {
     }
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-11)
-        .tol_gap_rel(1e-11)
-        .tol_feas(1e-11)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
         .max_iter(400)
         .build()
         .unwrap();
