@@ -439,3 +439,12 @@ pub fn random_params<R: Rng + ?Sized>(
         tau_prev,
     }
 }
+
+/// Instance `index` of the reproducible family `seed`: ChaCha8 seeded with `seed`, one
+/// stream per index, so each instance can be regenerated alone.
+pub fn seeded_params(spec: &Spec, seed: u64, index: u64, opts: &InstanceOptions) -> TickParams {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index);
+    random_params(spec, &mut rng, opts)
+}

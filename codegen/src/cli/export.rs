@@ -1,12 +1,132 @@
-//! `mpc-codegen export` (in progress).
+//! `mpc-codegen export SPEC.json --count K --seed S --out DIR`: random plausible instances
+//! of the dense condensed QP in the exchange format, each with the sparse reference's
+//! solution.
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Runs the subcommand.
-pub fn run(_args: &crate::cli::export::Args) -> ExitCode {
-    eprintln!("mpc-codegen export: not implemented yet");
-    ExitCode::FAILURE
-}
+use mpc_spec::Spec;
+use mpc_spec::condensed::CondensedQp;
+use mpc_spec::exchange::{QpFile, QpSolution};
+use mpc_spec::random::{InstanceOptions, seeded_params};
 
 /// Arguments of the subcommand.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The robot spec (JSON).
+    pub spec: PathBuf,
+    /// Number of instances.
+    #[arg(long, default_value_t = 10)]
+    pub count: usize,
+    /// Seed of the random instances (the same seed gives byte-identical files).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs the subcommand: 0 when every file was written, 1 with the reason on stderr.
+pub fn run(args: &Args) -> ExitCode {
+    let spec = match Spec::load(&args.spec) {
+        Ok(s) => s,
+        Err(e) => {
+            for line in crate::cli::check::error_lines(&e) {
+                eprintln!("{line}");
+            }
+            return ExitCode::FAILURE;
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&args.out) {
+        eprintln!(
+            "error: cannot create output directory {}: {e}",
+            args.out.display()
+        );
+        return ExitCode::FAILURE;
+    }
+    let width = args.count.saturating_sub(1).to_string().len().max(3);
+    let opts = InstanceOptions::default();
+    for i in 0..args.count {
+        let name = format!("{}_{i:0width$}", spec.name);
+        let file = match instance(&spec, args.seed, i, &name, &opts) {
+            Ok(f) => f,
+            Err(msg) => {
+                eprintln!("error: {name}: {msg}");
+                return ExitCode::FAILURE;
+            }
+        };
+        if let Some(s) = &file.solution
+            && s.status != "solved"
+        {
+            eprintln!("warning: {name}: reference status {}", s.status);
+        }
+        let path = args.out.join(format!("{name}.json"));
+        if let Err(e) = write(&path, &file.to_json_pretty()) {
+            eprintln!("error: cannot write {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+    }
+    println!(
+        "wrote {} instances of {} to {}",
+        args.count,
+        spec.name,
+        args.out.display()
+    );
+    ExitCode::SUCCESS
+}
+
+fn write(path: &Path, text: &str) -> std::io::Result<()> {
+    std::fs::write(path, format!("{text}\n"))
+}
+
+/// One exported instance: the condensed QP with the reference solution x = [plan; slacks]
+/// and its objective 1/2 x'Px + q'x (without the constant, which `meta` carries).
+pub fn instance(
+    spec: &Spec,
+    seed: u64,
+    index: usize,
+    name: &str,
+    opts: &InstanceOptions,
+) -> Result<QpFile, String> {
+    let params = seeded_params(spec, seed, index as u64, opts);
+    let join = |e: Vec<mpc_spec::FieldError>| {
+        e.iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let qp = CondensedQp::build(spec, &params).map_err(join)?;
+    let reference = mpc_spec::reference::solve(spec, &params);
+    let mut file = qp.to_exchange();
+    file.name = Some(name.to_string());
+    let solved = reference.status.is_solved();
+    let x: Vec<f64> = if solved {
+        reference
+            .plan
+            .iter()
+            .chain(reference.slacks.iter())
+            .copied()
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let objective = if solved { file.objective(&x) } else { 0.0 };
+    file.solution = Some(QpSolution {
+        x,
+        objective,
+        status: reference.status.name().to_string(),
+    });
+    file.meta = Some(serde_json::json!({
+        "generator": "mpc-codegen export",
+        "spec": spec.name,
+        "seed": seed,
+        "index": index,
+        "variables": "x = [tau_0; ...; tau_N-1; slacks of the soft rows]",
+        "n_plan": qp.n_plan,
+        "n_slacks": qp.n_slacks,
+        "objective_constant": qp.c,
+        "objective_note": "solution.objective = 1/2 x'Px + q'x without the constant; the full J of docs/formulation.md is solution.objective + objective_constant",
+        "solution_source": "sparse reference QP (states as variables) solved with clarabel, polished on its active set",
+        "reference_polished": reference.polished,
+    }));
+    Ok(file)
+}
