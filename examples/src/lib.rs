@@ -1,1 +1,5 @@
-//! (in progress)
+//! Examples of elastic-mpc: the simulated planar elastic biped ([`plant`]) that stands in for
+//! the paper's "custom variable step multi-body simulation" (Sec. VII.B).
+#![allow(non_snake_case)]
+
+pub mod plant;
