@@ -38,6 +38,8 @@ fn invalid(field: impl Into<String>, message: impl Into<String>) -> ExchangeErro
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QpSolution {
     pub x: Vec<f64>,
+    /// NaN (written as null) when there is no optimum.
+    #[serde(deserialize_with = "null_as_nan")]
     pub objective: f64,
     /// "solved", "infeasible", ... (the kernel's status names).
     pub status: String,
@@ -51,19 +53,39 @@ pub struct QpFile {
     pub name: Option<String>,
     #[serde(default, deserialize_with = "null_as_empty")]
     pub P: Vec<Vec<f64>>,
-    #[serde(default, deserialize_with = "null_as_empty")]
+    #[serde(
+        default,
+        deserialize_with = "null_as_empty",
+        serialize_with = "ser_vec"
+    )]
     pub q: Vec<f64>,
     #[serde(default, deserialize_with = "null_as_empty")]
     pub G: Vec<Vec<f64>>,
-    #[serde(default, deserialize_with = "null_as_empty")]
+    #[serde(
+        default,
+        deserialize_with = "null_as_empty",
+        serialize_with = "ser_vec"
+    )]
     pub h: Vec<f64>,
     #[serde(default, deserialize_with = "null_as_empty")]
     pub A: Vec<Vec<f64>>,
-    #[serde(default, deserialize_with = "null_as_empty")]
+    #[serde(
+        default,
+        deserialize_with = "null_as_empty",
+        serialize_with = "ser_vec"
+    )]
     pub b: Vec<f64>,
-    #[serde(default, deserialize_with = "null_as_empty")]
+    #[serde(
+        default,
+        deserialize_with = "null_as_empty",
+        serialize_with = "ser_vec"
+    )]
     pub lb: Vec<f64>,
-    #[serde(default, deserialize_with = "null_as_empty")]
+    #[serde(
+        default,
+        deserialize_with = "null_as_empty",
+        serialize_with = "ser_vec"
+    )]
     pub ub: Vec<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solution: Option<QpSolution>,
@@ -78,6 +100,28 @@ where
     T: Deserialize<'de>,
 {
     Option::<Vec<T>>::deserialize(d).map(Option::unwrap_or_default)
+}
+
+fn null_as_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Option::<f64>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
+}
+
+/// Writes infinite entries as +-1e20 (JSON has no infinity; the format reads them back as
+/// unbounded).
+fn ser_vec<S: serde::Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(v.len()))?;
+    for &x in v {
+        let x = if x == f64::INFINITY {
+            INFINITY_THRESHOLD
+        } else if x == f64::NEG_INFINITY {
+            -INFINITY_THRESHOLD
+        } else {
+            x
+        };
+        seq.serialize_element(&x)?;
+    }
+    seq.end()
 }
 
 /// The kernel's problem form: minimize 1/2 x'Hx + f'x s.t. lb <= x <= ub, l <= Ax <= u, with
@@ -325,6 +369,30 @@ mod tests {
         assert_eq!(d.ub, vec![f64::INFINITY; 2]);
         // 1/2 (2*0.01 + 4*0.04) + 0.1 - 0.2 = 0.09 - 0.1
         assert!((f.objective(&[0.1, 0.2]) - (-0.01)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn infinite_bounds_and_missing_objective_round_trip() {
+        let f = QpFile {
+            P: vec![vec![1.0]],
+            q: vec![0.0],
+            G: vec![vec![1.0]],
+            h: vec![f64::INFINITY],
+            lb: vec![f64::NEG_INFINITY],
+            ub: vec![2.0],
+            solution: Some(QpSolution {
+                x: vec![],
+                objective: f64::NAN,
+                status: "infeasible".into(),
+            }),
+            ..QpFile::default()
+        };
+        let back = QpFile::from_json(&f.to_json_pretty()).unwrap();
+        assert_eq!(back.h, vec![1e20]);
+        assert_eq!(back.lb, vec![-1e20]);
+        assert!(back.solution.as_ref().unwrap().objective.is_nan());
+        let d = back.to_dense();
+        assert_eq!((d.u[0], d.lb[0]), (f64::INFINITY, f64::NEG_INFINITY));
     }
 
     #[test]

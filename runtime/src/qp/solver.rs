@@ -496,6 +496,11 @@ impl Kernel<'_> {
             }
             status = self.iterate();
         }
+        // Valid data can still overflow on a hopelessly conditioned problem: never report a
+        // non-finite iterate as a solution.
+        if status == Status::Solved && !self.w.x.iter().all(|v| v.is_finite()) {
+            status = Status::NumericalError;
+        }
         self.finish_duals();
         status
     }
@@ -575,6 +580,9 @@ impl Kernel<'_> {
                     };
                 }
                 let t = t1.min(t2);
+                if t.is_nan() {
+                    return Status::NumericalError;
+                }
                 if !dependent {
                     axpy(t, self.w.z, self.w.x);
                     self.path += t * libm::sqrt(dot(self.w.z, self.w.z));
