@@ -182,8 +182,9 @@ fn semidefinite_hessians_with_proximal_iterations() {
                     ..Shape::default()
                 },
             );
-            // Rank n/2 (possibly 1): singular, the box keeps the problem bounded.
-            let r = (n / 2).max(1);
+            // Rank n/2 (possibly 1), or 0 (an LP) every third time: singular; the box keeps
+            // the problem bounded.
+            let r = if rep % 3 == 2 { 0 } else { (n / 2).max(1) };
             let V: Vec<f64> = (0..n * r).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
             for i in 0..n {
                 p.lb[i] = p.lb[i].max(-3.0);
