@@ -32,6 +32,24 @@
 //! generics: what generated code instantiates) and at run-time sizes ([`VecStorage`], std
 //! only). The problem data lives in the storage and is filled in place through
 //! [`QpSolver::data_mut`]; nothing allocates after construction.
+//!
+//! ```
+//! use mpc_runtime::qp::{ArrayStorage, QpSolver, Settings, Status};
+//! // minimize 1/2 |x|^2 - x0 - x1  s.t.  x0 + x1 <= 1,  x0 <= 0.25
+//! let mut qp = QpSolver::new(ArrayStorage::<2, 1>::new(), Settings::default()).unwrap();
+//! let d = qp.data_mut();
+//! d.H.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+//! d.f.copy_from_slice(&[-1.0, -1.0]);
+//! d.ub[0] = 0.25;
+//! d.A.copy_from_slice(&[1.0, 1.0]);
+//! d.u[0] = 1.0;
+//! assert_eq!(qp.solve(), Status::Solved);
+//! assert!((qp.x()[0] - 0.25).abs() < 1e-12 && (qp.x()[1] - 0.75).abs() < 1e-12);
+//! // Next tick: change the data in place and start from this tick's working set.
+//! qp.data_mut().f[1] = -0.5;
+//! assert_eq!(qp.solve_warm(), Status::Solved);
+//! assert!((qp.x()[1] - 0.5).abs() < 1e-12);
+//! ```
 
 mod linalg;
 mod settings;
