@@ -79,7 +79,8 @@ fn write(path: &Path, text: &str) -> std::io::Result<()> {
 }
 
 /// One exported instance: the condensed QP with the reference solution x = [plan; slacks]
-/// and its objective 1/2 x'Px + q'x (without the constant, which `meta` carries).
+/// and its objective 1/2 x'Px + q'x (without the constant, which `meta` carries); x is empty
+/// and the objective null (NaN) when the reference found no optimum.
 pub fn instance(
     spec: &Spec,
     seed: u64,
@@ -109,7 +110,7 @@ pub fn instance(
     } else {
         Vec::new()
     };
-    let objective = if solved { file.objective(&x) } else { 0.0 };
+    let objective = if solved { file.objective(&x) } else { f64::NAN };
     file.solution = Some(QpSolution {
         x,
         objective,
