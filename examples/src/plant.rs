@@ -13,17 +13,25 @@
 //!   control period with relative/absolute tolerances [`PlantOptions::rtol`] /
 //!   [`PlantOptions::atol`] and the step size carried over between periods.
 //!
-//! ```no_run
+//! Not modelled: joint limits (the URDF's are ignored), collisions other than the contact
+//! points with the ground, sensor noise. [`Plant::step`] allocates (inside `ode_solvers`);
+//! that is the simulator's side, not the controller's per-tick code.
+//!
+//! ```
 //! use mpc_examples::plant::{C_RUNNER_SOLES, Plant, PlantOptions};
-//! let urdf = std::fs::read_to_string("examples/robots/c_runner.urdf").unwrap();
-//! let spec = mpc_spec::Spec::load("specs/c_runner_sea.json").unwrap();
+//! let dir = env!("CARGO_MANIFEST_DIR");
+//! let urdf = std::fs::read_to_string(format!("{dir}/robots/c_runner.urdf")).unwrap();
+//! let spec = mpc_spec::Spec::load(format!("{dir}/../specs/c_runner_sea.json")).unwrap();
 //! let mut plant = Plant::new(&urdf, &spec, &C_RUNNER_SOLES, PlantOptions::default())?;
 //! let tau_m = plant.set_static_stance(&[-0.3, 0.6, -0.3, -0.3, 0.6, -0.3], 0.0)?;
-//! for _ in 0..1000 {
-//!     plant.step(&tau_m, 1e-3)?; // 1 kHz controller, zero-order hold
-//!     let m = plant.measurement()?;
-//!     let _left_normal_force = m.contacts[0].normal_force();
+//! let mut m = plant.new_measurement();
+//! for _ in 0..10 {
+//!     plant.step(&tau_m, 1e-3)?; // 1 kHz controller, zero-order hold on tau_m
+//!     plant.measure_into(&mut m)?; // sensors + true contact wrenches for the log
 //! }
+//! let weight = plant.robot_model().total_mass() * 9.81;
+//! let f_z: f64 = m.contacts.iter().map(|c| c.normal_force()).sum();
+//! assert!((f_z - weight).abs() < 1e-6 * weight);
 //! # Ok::<(), mpc_examples::plant::PlantError>(())
 //! ```
 
