@@ -89,7 +89,8 @@ pub struct Active {
 /// What is wrong with the problem data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputError {
-    /// `H[row][col]` (lower triangle) is NaN or infinite.
+    /// `H[row][col]` (lower triangle) is NaN or infinite (|v| >= 1e20 counts as infinite in
+    /// H, f and A too).
     NonFiniteHessian { row: usize, col: usize },
     /// `f[i]` is NaN or infinite.
     NonFiniteLinear(usize),

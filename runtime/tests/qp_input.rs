@@ -264,3 +264,90 @@ fn hock_schittkowski_21_and_35() {
     assert!((s.objective() + 9.0 - 1.0 / 9.0).abs() < 1e-12);
     assert!((s.row_duals()[0] - 2.0 / 9.0).abs() < 1e-12);
 }
+
+/// Garbage data (NaN, infinities, 1e300, zeros, crossed sides, random warm sets): every
+/// solve returns a status, never panics, and a `Solved` x is finite and feasible.
+#[test]
+fn garbage_input_never_panics() {
+    let mut rng = rng(23);
+    let specials = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e300,
+        -1e300,
+        0.0,
+        1e-300,
+        1e20,
+        -1e20,
+    ];
+    let mut seen_solved = 0;
+    for rep in 0..300 {
+        let n = 1 + rep % 7;
+        let m = rep % 9;
+        let mut p = random_problem(
+            &mut rng,
+            n,
+            m,
+            Shape {
+                bounds: true,
+                ..Shape::default()
+            },
+        );
+        let k = rng_usize(&mut rng, 4);
+        for _ in 0..k {
+            let v = specials[rng_usize(&mut rng, specials.len())];
+            match rng_usize(&mut rng, 7) {
+                0 => p.H[rng_usize(&mut rng, n * n)] = v,
+                1 => p.f[rng_usize(&mut rng, n)] = v,
+                2 => p.lb[rng_usize(&mut rng, n)] = v,
+                3 => p.ub[rng_usize(&mut rng, n)] = v,
+                4 if m > 0 => p.A[rng_usize(&mut rng, m * n)] = v,
+                5 if m > 0 => p.l[rng_usize(&mut rng, m)] = v,
+                6 if m > 0 => p.u[rng_usize(&mut rng, m)] = v,
+                _ => {}
+            }
+        }
+        let mut s = kernel(&p, Settings::default());
+        let warm: Vec<Active> = (0..rng_usize(&mut rng, 2 * n + 2))
+            .map(|i| Active {
+                constraint: if i % 2 == 0 {
+                    Constraint::Bound(rng_usize(&mut rng, n + 2))
+                } else {
+                    Constraint::Row(rng_usize(&mut rng, m + 2))
+                },
+                side: if i % 3 == 0 { Side::Lower } else { Side::Upper },
+            })
+            .collect();
+        s.set_working_set(&warm);
+        let st = if rep % 2 == 0 {
+            s.solve_warm()
+        } else {
+            s.solve()
+        };
+        if st == Status::Solved {
+            seen_solved += 1;
+
+            assert!(s.x().iter().all(|v| v.is_finite()), "rep {rep}");
+            for i in 0..n {
+                if p.lb[i].abs() < 1e20 {
+                    assert!(
+                        s.x()[i] >= p.lb[i] - 1e-6 * (1.0 + p.lb[i].abs()),
+                        "rep {rep}"
+                    );
+                }
+                if p.ub[i].abs() < 1e20 {
+                    assert!(
+                        s.x()[i] <= p.ub[i] + 1e-6 * (1.0 + p.ub[i].abs()),
+                        "rep {rep}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(seen_solved > 30, "{seen_solved}");
+}
+
+fn rng_usize(rng: &mut Rng, k: usize) -> usize {
+    (uniform(rng, 0.0, 1.0) * k as f64) as usize % k.max(1)
+}

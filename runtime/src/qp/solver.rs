@@ -351,14 +351,14 @@ impl Kernel<'_> {
         let n = self.n;
         for i in 0..n {
             for j in 0..=i {
-                if !self.H[i * n + j].is_finite() {
+                if !finite(self.H[i * n + j]) {
                     return Err(Status::InvalidInput(InputError::NonFiniteHessian {
                         row: i,
                         col: j,
                     }));
                 }
             }
-            if !self.f[i].is_finite() {
+            if !finite(self.f[i]) {
                 return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
             }
         }
@@ -378,7 +378,7 @@ impl Kernel<'_> {
         let mut zero_row = None;
         for i in 0..self.m {
             let row = &self.A[i * n..(i + 1) * n];
-            if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+            if let Some(j) = row.iter().position(|v| !finite(*v)) {
                 return Err(Status::InvalidInput(InputError::NonFiniteRow {
                     row: i,
                     col: j,
@@ -512,7 +512,11 @@ impl Kernel<'_> {
         self.path = 0.0;
         self.w.rpath.fill(f64::NEG_INFINITY);
         loop {
-            let Some((p, side)) = self.most_violated() else {
+            let found = self.most_violated();
+            if let Some((usize::MAX, _)) = found {
+                return Status::NumericalError;
+            }
+            let Some((p, side)) = found else {
                 if refined {
                     return Status::Solved;
                 }
@@ -603,7 +607,7 @@ impl Kernel<'_> {
     }
 
     /// The most violated inactive constraint (violation relative to the row norm) and the
-    /// side to enforce.
+    /// side to enforce; `usize::MAX` if x or a row value is not finite (overflow).
     fn most_violated(&mut self) -> Option<(usize, i8)> {
         let (n, m) = (self.n, self.m);
         let tol = self.s.primal_tol;
@@ -614,6 +618,9 @@ impl Kernel<'_> {
                 continue;
             }
             let (v, lo, hi) = (self.w.x[i], self.lb[i], self.ub[i]);
+            if !v.is_finite() {
+                return Some((usize::MAX, 0));
+            }
             if finite(lo) && lo - v > tol * lo.abs().max(1.0) {
                 let viol = (lo - v) / lo.abs().max(1.0);
                 if viol > best {
@@ -654,6 +661,9 @@ impl Kernel<'_> {
                 }
             }
             let v = dot(&self.A[i * n..(i + 1) * n], x);
+            if !v.is_finite() {
+                return Some((usize::MAX, 0));
+            }
             self.w.Ax[i] = v;
             self.w.rpath[i] = self.path;
             if finite(lo) && lo - v > 0.0 {
