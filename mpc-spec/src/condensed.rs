@@ -1,7 +1,9 @@
 //! The dense condensed QP (docs/formulation.md, "The two QPs"): the dynamics substituted
 //! with explicit prediction matrices,
 //!
-//!     Theta_k = A_d^k Theta_0 + sum_{j<k} A_d^(k-1-j) (B_d tau_j + E_d Q_j),
+//! ```text
+//! Theta_k = A_d^k Theta_0 + sum_{j<k} A_d^(k-1-j) (B_d tau_j + E_d Q_j),
+//! ```
 //!
 //! so that in x = [tau_0; ...; tau_N-1; s] the problem is minimize 1/2 x'Hx + f'x + c
 //! subject to l <= A x <= u and lb <= x <= ub. This is the problem the generated solvers

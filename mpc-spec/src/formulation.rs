@@ -158,7 +158,7 @@ pub struct Formulation<'a> {
     pub contact_joints: Vec<Vec<usize>>,
     /// Damped inverse X_i = J_l (J_l' J_l + lambda^2 I)^-1 of J_l^T (Sec. VI.A).
     pub X: Vec<DMatrix<f64>>,
-    /// W_C,i = Wc[i] (Theta - Q), Wc[i] = -X_i C[I_i, :] (w x 2n, eq. 21).
+    /// `W_C,i = Wc[i] (Theta - Q)`, `Wc[i] = -X_i C[I_i, :]` (w x 2n, eq. 21).
     pub Wc: Vec<DMatrix<f64>>,
     /// W_T^pred = P (Theta - Q) (eq. 22).
     pub P: DMatrix<f64>,

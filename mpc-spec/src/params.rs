@@ -34,7 +34,7 @@ pub struct TickParams {
     pub w_task: Vec<DVector<f64>>,
     pub w_task_dot: Vec<DVector<f64>>,
     pub w_task_ddot: Vec<DVector<f64>>,
-    /// modes[k-1][i]: mode of contact i at stage k = 1..N.
+    /// `modes[k-1][i]`: mode of contact i at stage k = 1..N.
     pub modes: Vec<Vec<ContactMode>>,
     /// tau_-1, the motor torque applied over the interval before t_0.
     pub tau_prev: DVector<f64>,
