@@ -153,7 +153,7 @@ impl Plant {
     /// The plant of a spec: base from `base_dofs` (0 fixed, 3 planar, 6 floating), one
     /// [`JointActuator`] per spec joint (B, K, D, tau_m,max) and one sole [`ContactGroup`]
     /// per spec contact on the frame `sole_frames[i]` (heel/toe from the spec's cop, mu from
-    /// its friction).
+    /// its friction, levelled in stance by the last joint of the contact's chain).
     pub fn new<S: AsRef<str>>(
         urdf: &str,
         spec: &mpc_spec::Spec,
@@ -194,7 +194,12 @@ impl Plant {
             .iter()
             .zip(sole_frames)
             .map(|(c, f)| {
-                ContactGroup::sole(&c.name, f.as_ref(), c.cop.heel, c.cop.toe, c.friction)
+                let sole =
+                    ContactGroup::sole(&c.name, f.as_ref(), c.cop.heel, c.cop.toe, c.friction);
+                match c.joints.last() {
+                    Some(ankle) => sole.leveled_by(ankle),
+                    None => sole,
+                }
             })
             .collect();
         Self::from_parts(urdf, base, actuators, groups, options)
@@ -230,6 +235,22 @@ impl Plant {
         let names: Vec<&str> = actuators.iter().map(|a| a.name.as_str()).collect();
         let robot = RobotModel::from_urdf_str(&text, base, &names)?
             .with_gravity(Vector3::from(options.gravity));
+        let mut level_joints = Vec::with_capacity(groups.len());
+        for g in &groups {
+            level_joints.push(match &g.level_joint {
+                Some(j) => {
+                    Some(
+                        robot
+                            .joint_index(j)
+                            .ok_or_else(|| PlantError::InvalidParameter {
+                                what: format!("contact `{}` level_joint", g.name),
+                                reason: format!("`{j}` is not a joint of the plant"),
+                            })?,
+                    )
+                }
+                None => None,
+            });
+        }
         let group_frames = groups
             .iter()
             .map(|g| robot.frame(&g.frame))
@@ -242,6 +263,7 @@ impl Plant {
             actuators,
             groups,
             group_frames,
+            level_joints,
             opts: options,
         };
         let mut x = vec![0.0; model.n_state()];

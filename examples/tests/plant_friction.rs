@@ -33,6 +33,7 @@ fn pushed_block(force: f64, t: f64) -> (Plant, f64) {
         frame: "block".into(),
         points,
         friction: MU,
+        level_joint: None,
     };
     let mut plant =
         Plant::from_parts(BLOCK, BaseKind::Planar, vec![], vec![group], options).unwrap();

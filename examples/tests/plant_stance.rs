@@ -50,6 +50,26 @@ fn stance_is_an_equilibrium() {
     let mut plant = c_runner(PlantOptions::default());
     let tau_m = plant.set_static_stance(&Q_STANCE, 0.0).unwrap();
     let x0 = plant.state().to_vec();
+    // Feet flat: each sole is level and both its heel and its toe carry load.
+    let model = plant.robot_model().clone();
+    let mut rs = mpc_runtime::robot::RobotState::new(&model);
+    rs.update(plant.y(), plant.nu()).unwrap();
+    let m = plant.measurement().unwrap();
+    for (sole, reading) in C_RUNNER_SOLES.iter().zip(&m.contacts) {
+        let r = rs
+            .frame_pose(model.frame(sole).unwrap())
+            .unwrap()
+            .rotation
+            .to_rotation_matrix();
+        let pitch = r[(0, 2)].atan2(r[(0, 0)]);
+        assert!(pitch.abs() < 1e-9, "{sole} pitch {pitch}");
+        let (heel, toe) = (reading.point_forces[0].z, reading.point_forces[1].z);
+        eprintln!("{sole}: heel {heel} N, toe {toe} N, pitch {pitch:e}");
+        assert!(
+            heel > 10.0 && toe > 10.0,
+            "{sole}: heel {heel} N, toe {toe} N"
+        );
+    }
     for _ in 0..50 {
         plant.step(&tau_m, 1e-3).unwrap();
     }

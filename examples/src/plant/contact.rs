@@ -15,6 +15,9 @@ pub struct ContactGroup {
     pub points: Vec<[f64; 3]>,
     /// Coulomb friction coefficient mu.
     pub friction: f64,
+    /// Joint that [`super::Plant::set_static_stance`] turns to put the frame level (the
+    /// ankle of a sole), or `None`.
+    pub level_joint: Option<String>,
 }
 
 impl ContactGroup {
@@ -26,7 +29,14 @@ impl ContactGroup {
             frame: frame.to_string(),
             points: vec![[-heel, 0.0, 0.0], [toe, 0.0, 0.0]],
             friction,
+            level_joint: None,
         }
+    }
+
+    /// The same group, levelled by `joint` in the static stance.
+    pub fn leveled_by(mut self, joint: &str) -> Self {
+        self.level_joint = Some(joint.to_string());
+        self
     }
 }
 

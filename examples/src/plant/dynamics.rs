@@ -33,6 +33,8 @@ pub(crate) struct Model {
     pub actuators: Vec<JointActuator>,
     pub groups: Vec<ContactGroup>,
     pub group_frames: Vec<FrameId>,
+    /// Index in q of every group's level joint.
+    pub level_joints: Vec<Option<usize>>,
     pub opts: PlantOptions,
 }
 
