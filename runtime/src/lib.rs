@@ -10,3 +10,9 @@ pub mod mpc;
 pub mod qp;
 #[cfg(feature = "std")]
 pub mod robot;
+#[cfg(feature = "std")]
+pub mod balancer;
+#[cfg(feature = "std")]
+pub mod distribution;
+#[cfg(feature = "std")]
+pub mod controller;
