@@ -1,6 +1,7 @@
 //! Ground friction on a rigid block (planar base, no joints, contact points at the two bottom
 //! edges): below the Coulomb threshold a push leaves it (almost) in place, above it the block
-//! slides with acceleration (F - mu m g) / m.
+//! slides with acceleration (F - mu m g) / m; dropped, it bounces on a ground that never
+//! pulls.
 
 use mpc_examples::plant::{ContactGroup, ExternalForce, Ground, Plant, PlantOptions};
 use mpc_runtime::robot::BaseKind;
@@ -80,4 +81,58 @@ fn block_slides_above_friction_threshold() {
     );
     // Far more than the sticking creep.
     assert!(plant.y()[0] > 0.1);
+}
+
+/// Dropped from 5 cm, the block bounces on the compliant ground: the normal force never
+/// pulls (also while the block leaves the ground), the impact peak exceeds the weight, and the
+/// damped ground returns less than the impact energy (rebound below the drop height).
+#[test]
+fn ground_never_pulls_and_dissipates() {
+    let options = PlantOptions {
+        ground: Some(Ground {
+            damping: 300.0,
+            ..Ground::default()
+        }),
+        ..PlantOptions::default()
+    };
+    let group = ContactGroup {
+        name: "block".into(),
+        frame: "block".into(),
+        points: vec![[-0.1, 0.0, -0.05], [0.1, 0.0, -0.05]],
+        friction: MU,
+        level_joint: None,
+    };
+    let mut plant =
+        Plant::from_parts(BLOCK, BaseKind::Planar, vec![], vec![group], options).unwrap();
+    plant.set_static_stance(&[], 0.0).unwrap();
+    let z_rest = plant.y()[1];
+    let drop = 0.05;
+    plant
+        .set_state(&[0.0, z_rest + drop, 0.0], &[0.0; 3], &[], &[])
+        .unwrap();
+    let mut m = plant.new_measurement();
+    let (mut f_min, mut f_max) = (f64::INFINITY, 0.0_f64);
+    let (mut left_ground, mut apex) = (false, f64::NEG_INFINITY);
+    for _ in 0..250 {
+        plant.step(&[], 1e-3).unwrap();
+        plant.measure_into(&mut m).unwrap();
+        for f in &m.contacts[0].point_forces {
+            f_min = f_min.min(f.z);
+        }
+        f_max = f_max.max(m.contacts[0].normal_force());
+        if f_max > 0.0 && m.contacts[0].normal_force() == 0.0 {
+            left_ground = true;
+        }
+        if left_ground {
+            apex = apex.max(plant.y()[1] - z_rest);
+        }
+    }
+    eprintln!("f_min {f_min}, f_max {f_max}, rebound {apex} m");
+    assert!(f_min >= 0.0, "the ground pulled: {f_min} N");
+    assert!(f_max > 2.0 * MASS * G, "impact peak {f_max} N");
+    assert!(left_ground, "the block must bounce");
+    assert!(
+        apex > 0.0 && apex < 0.9 * drop,
+        "rebound {apex} m of a {drop} m drop"
+    );
 }
