@@ -4,15 +4,15 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![allow(non_snake_case)]
 
+#[cfg(feature = "std")]
+pub mod balancer;
+#[cfg(feature = "std")]
+pub mod controller;
+#[cfg(feature = "std")]
+pub mod distribution;
 pub mod joint_control;
 pub mod linalg;
 pub mod mpc;
 pub mod qp;
 #[cfg(feature = "std")]
 pub mod robot;
-#[cfg(feature = "std")]
-pub mod balancer;
-#[cfg(feature = "std")]
-pub mod distribution;
-#[cfg(feature = "std")]
-pub mod controller;
