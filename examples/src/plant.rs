@@ -507,12 +507,35 @@ impl Plant {
     /// allocates nothing.
     pub fn measure_into(&mut self, out: &mut Measurement) -> Result<(), PlantError> {
         let m = &self.model;
-        if out.q.len() != m.nj || out.contacts.len() != m.groups.len() {
-            return Err(PlantError::Dimension {
-                what: "measurement",
-                expected: m.nj,
-                got: out.q.len(),
-            });
+        let nj = m.nj;
+        let sizes = [
+            ("measurement.base", out.base.len(), m.nc - nj),
+            ("measurement.base_velocity", out.base_velocity.len(), m.nb),
+            ("measurement.q", out.q.len(), nj),
+            ("measurement.q_dot", out.q_dot.len(), nj),
+            ("measurement.theta", out.theta.len(), nj),
+            ("measurement.theta_dot", out.theta_dot.len(), nj),
+            ("measurement.tau", out.tau.len(), nj),
+            ("measurement.tau_m", out.tau_m.len(), nj),
+            ("measurement.contacts", out.contacts.len(), m.groups.len()),
+        ];
+        for (what, got, expected) in sizes {
+            if got != expected {
+                return Err(PlantError::Dimension {
+                    what,
+                    expected,
+                    got,
+                });
+            }
+        }
+        for (c, g) in out.contacts.iter().zip(&m.groups) {
+            if c.point_forces.len() != g.points.len() {
+                return Err(PlantError::Dimension {
+                    what: "measurement.contacts[..].point_forces",
+                    expected: g.points.len(),
+                    got: c.point_forces.len(),
+                });
+            }
         }
         self.ws.forces(m, &self.ext, &self.x)?;
         let (y, nu, th, thd) = m.split(&self.x);

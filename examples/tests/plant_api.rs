@@ -63,6 +63,15 @@ fn bad_input_is_an_error() {
             .is_err()
     );
     assert_eq!(plant.time(), 0.0);
+    let mut m = plant.new_measurement();
+    m.theta_dot.pop();
+    assert!(matches!(
+        plant.measure_into(&mut m),
+        Err(PlantError::Dimension {
+            what: "measurement.theta_dot",
+            ..
+        })
+    ));
     // Wrong sole frame, bad options.
     assert!(matches!(
         Plant::new(
