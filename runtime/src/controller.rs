@@ -22,7 +22,8 @@
 //!   D_eta theta_dot (the damping term dropped if theta_dot is not finite), clipped to
 //!   tau_m,max. Controller state (joint controllers, plans) is not advanced.
 //! * Instantaneous QP not solved (infeasible, iteration cap, numerics): tau_d of the last
-//!   successful tick is held with zero derivatives ([`DistributionStatus::Fallback`]).
+//!   successful tick is held with zero derivatives ([`DistributionStatus::Fallback`]). QP
+//!   data that overflowed (finite but absurd measurements) count as invalid input.
 //! * Predictive solver not [`MpcStatus::Solved`]: the torque reference of the last
 //!   successful plan, shifted by the number of ticks since it (its stage s, held at stage N
 //!   when the plan is exhausted; the horizon dt is assumed to equal the tick period for the
@@ -594,7 +595,9 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                         iterations: dist.iterations(),
                     }
                 }
-                Err(DistributionError::NotSolved(status)) => {
+                Err(DistributionError::NotSolved(status))
+                    if !matches!(status, Status::InvalidInput(_)) =>
+                {
                     for j in 0..NJ {
                         torque[j].tau_d = self.tau_d[j];
                     }

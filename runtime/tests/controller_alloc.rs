@@ -1,0 +1,128 @@
+//! 10,000 instantaneous-distribution ticks allocate nothing, and the timing statistics are
+//! consistent.
+#![allow(non_snake_case)]
+#![allow(unsafe_code)]
+mod controller_support;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use controller_support::*;
+use mpc_runtime::balancer::BalanceReference;
+use mpc_runtime::controller::{Controller, DistributionStatus, Reference};
+use mpc_runtime::mpc::ContactMode;
+
+struct Counting;
+
+thread_local! {
+    /// Allocations of this thread only (the test harness allocates on its own threads).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note() {
+    ALLOCATIONS.with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: forwards to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+#[test]
+fn ten_thousand_ticks_allocate_nothing() {
+    let model = model();
+    let mut c = Controller::<NJ>::instantaneous(&model, config("c_runner_vea")).unwrap();
+    let l = leg(0.3, -0.6);
+    let q0 = [l[0], l[1], l[2], l[0], l[1], l[2]];
+    let mut feet = standing_feet();
+    let limits: Vec<_> = c.config().contacts.iter().map(|c| c.limits).collect();
+    let before = allocations();
+    let mut solved = 0;
+    let mut iterations = 0;
+    let mut active = 0;
+    for k in 0..10_000 {
+        let t = k as f64 * 1e-3;
+        let s = (7.0 * t).sin();
+        let mut meas = at_rest([0.01 * s, 0.78, 0.02 * s], q0);
+        for j in 0..NJ {
+            meas.q[j] += 0.05 * s;
+            meas.q_dot[j] = 0.35 * (7.0 * t).cos();
+            meas.theta[j] = meas.q[j] + 0.01 * s;
+        }
+        // Move the CoM goal around (active CoP rows) and lift a foot now and then.
+        feet[1].mode = if (k / 500) % 2 == 1 {
+            ContactMode::Interaction
+        } else {
+            ContactMode::Balancing
+        };
+        let r = Reference {
+            balance: BalanceReference {
+                com: [0.15 * s, 0.8],
+                com_vel: [0.0, 0.0],
+                com_acc: [0.0, 0.0],
+                pitch: 0.0,
+                pitch_rate: 0.0,
+                pitch_acc: 0.0,
+            },
+            feet: &feet,
+            schedule: None,
+        };
+        let cmd = c.tick(&meas, &r).unwrap();
+        if let DistributionStatus::Solved { iterations: i } = cmd.status.distribution {
+            solved += 1;
+            iterations += i;
+        }
+        let W = c.contact_wrenches();
+        for i in 0..2 {
+            if feet[i].mode == ContactMode::Balancing
+                && violation(&W[3 * i..3 * i + 3], &limits[i]) > -1e-6
+            {
+                active += 1;
+            }
+        }
+        if k % 1000 == 0 {
+            let _ = c.timing();
+        }
+    }
+    let stats = c.timing();
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "ticks allocated {} times",
+        after - before
+    );
+    assert_eq!(solved, 10_000);
+    // The QPs had active constraints, not only unconstrained solutions.
+    assert!(
+        active > 1000,
+        "{active} contact-ticks with an active eq. 3 row"
+    );
+    assert_eq!(stats.count, 256);
+    assert!(stats.median > 0.0 && stats.median <= stats.max && stats.last <= stats.max);
+    eprintln!(
+        "tick time (debug build): median {:.1} us, max {:.1} us, {iterations} QP iterations, {active} active contact-ticks",
+        stats.median * 1e6,
+        stats.max * 1e6
+    );
+}
