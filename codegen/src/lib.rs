@@ -6,6 +6,7 @@
 
 pub mod cli;
 pub mod controller_macro;
+pub mod equivalence;
 pub mod generate;
 
 pub use generate::{generate_file, module_tokens};

@@ -164,7 +164,7 @@ pub struct Constraints {
     pub spring_torque: Hardness,
     /// Contact wrench constraints (eq. 3) on contacts in balancing mode.
     pub contact: Hardness,
-    /// Penalty rho of a soft row's slack s >= 0: rho * (s + s^2 / 2).
+    /// Penalty rho of a soft row's slack s (free in sign): rho / 2 s^2 (docs/formulation.md).
     pub soft_weight: f64,
 }
 

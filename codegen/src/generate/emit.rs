@@ -22,7 +22,7 @@ pub fn module_body(spec: &Spec) -> Result<TokenStream, SpecError> {
     let steps = spec.horizon.steps;
     let task_dim = spec.task_dim();
     let tables = joint_tables(spec)?;
-    let rows_per_contact = contact_row_table(spec, &spec.contacts[0]).len();
+    let rows_per_contact = contact_row_table(spec, 0).len();
     let rows_per_stage = 2 * n + nc * rows_per_contact;
     let rows = steps * rows_per_stage;
     let plan = n * steps;
@@ -58,6 +58,26 @@ pub fn module_body(spec: &Spec) -> Result<TokenStream, SpecError> {
     })
 }
 
+/// Position of each row of a stage among the stage's slacks (`None` for a hard row).
+fn slack_offsets(spec: &Spec, per_stage: usize) -> Vec<Option<usize>> {
+    let n = spec.n_joints();
+    let c = &spec.constraints;
+    let mut next = 0;
+    (0..per_stage)
+        .map(|q| {
+            let kind = match q {
+                q if q < n => c.motor_velocity,
+                q if q < 2 * n => c.spring_torque,
+                _ => c.contact,
+            };
+            (kind == Hardness::Soft).then(|| {
+                next += 1;
+                next - 1
+            })
+        })
+        .collect()
+}
+
 fn emit_sizes(
     spec: &Spec,
     plan: usize,
@@ -65,20 +85,18 @@ fn emit_sizes(
     per_stage: usize,
     per_contact: usize,
 ) -> TokenStream {
-    let c = &spec.constraints;
-    let rho = |h: Hardness| {
-        if h == Hardness::Soft {
-            f64_lit(c.soft_weight)
-        } else {
-            quote!(qp::HARD)
+    let offsets = slack_offsets(spec, per_stage);
+    let soft_per_stage = offsets.iter().flatten().count();
+    let slacks = usize_lit(soft_per_stage * spec.horizon.steps);
+    let soft_per_stage = usize_lit(soft_per_stage);
+    let offsets = offsets.iter().map(|o| match o {
+        Some(o) => {
+            let l = usize_lit(*o);
+            quote!(#l)
         }
-    };
-    let (rho_vel, rho_spring, rho_contact) =
-        (rho(c.motor_velocity), rho(c.spring_torque), rho(c.contact));
-    let any_soft = [c.motor_velocity, c.spring_torque, c.contact].contains(&Hardness::Soft);
-    // Active soft rows each add a dimension to the kernel's working space; at most one per
-    // plan entry is budgeted (more is reported as a capacity status, never overrun).
-    let soft_capacity = usize_lit(if any_soft { plan } else { 0 });
+        None => quote!(usize::MAX),
+    });
+    let soft_weight = f64_lit(spec.constraints.soft_weight);
     let n = usize_lit(spec.n_joints());
     let nc = usize_lit(spec.n_contacts());
     let w = usize_lit(spec.wrench_dim);
@@ -104,16 +122,19 @@ fn emit_sizes(
         pub const DT: f64 = #dt;
         /// Length of the task wrench W_T (eq. 8).
         pub const TASK_DIM: usize = BASE_DOFS + WRENCH_DIM * CONTACTS;
-        /// Decision variables: the motor torque plan tau_0..tau_N-1 (N x n). The slack of a
-        /// soft row (docs/formulation.md, "Constraints") lives inside the QP kernel.
-        pub const VARIABLES: usize = #plan;
-        /// Soft rows the kernel can hold active at once.
-        pub const SOFT_CAPACITY: usize = #soft_capacity;
-        /// rho of the motor velocity, joint torque and contact rows: a soft row's slack s
-        /// costs rho/2 s^2; `qp::HARD` marks a hard row.
-        const RHO_VELOCITY: f64 = #rho_vel;
-        const RHO_SPRING: f64 = #rho_spring;
-        const RHO_CONTACT: f64 = #rho_contact;
+        /// The motor torque plan tau_0..tau_N-1 (N x n): the first decision variables.
+        pub const PLAN: usize = #plan;
+        /// One slack per soft row (docs/formulation.md, "Constraints"), after the plan, in
+        /// row order: l <= a'x - s <= u with cost rho/2 s^2.
+        pub const SLACKS: usize = #slacks;
+        /// Decision variables x = [plan; slacks].
+        pub const VARIABLES: usize = PLAN + SLACKS;
+        /// Soft rows of one stage.
+        pub const SOFT_PER_STAGE: usize = #soft_per_stage;
+        /// Position of each row of a stage among that stage's slacks (`usize::MAX`: hard row).
+        const SLACK_OFFSET: [usize; ROWS_PER_STAGE] = [#(#offsets),*];
+        /// rho of a soft row's slack.
+        const SOFT_WEIGHT: f64 = #soft_weight;
         /// Rows of a contact at one stage (eq. 3): normal force, friction, centre of pressure.
         pub const CONTACT_ROWS: usize = #per_contact;
         /// Rows of one stage: motor velocity (eq. 6), joint torque, contact rows (eq. 3).
@@ -211,8 +232,8 @@ fn emit_contacts(spec: &Spec) -> TokenStream {
     let mut coef = Vec::new();
     let mut lo = Vec::new();
     let mut hi = Vec::new();
-    for c in &spec.contacts {
-        let table = contact_row_table(spec, c);
+    for i in 0..spec.n_contacts() {
+        let table = contact_row_table(spec, i);
         coef.push(f64_array2(
             &table.iter().map(|r| r.coef.clone()).collect::<Vec<_>>(),
         ));
@@ -342,8 +363,8 @@ fn emit_solver() -> TokenStream {
     let outputs = emit_outputs();
     let _ = format_ident!("unused");
     quote! {
-        /// The QP kernel at this problem's size (soft rows handled natively).
-        pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, SOFT_CAPACITY>>;
+        /// The QP kernel at this problem's size.
+        pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS>>;
 
         /// The solver: owns the parameters, the condensing workspace, the QP kernel with its
         /// previous working set (warm start), and the outputs. Nothing allocates after `new`.
@@ -386,18 +407,16 @@ fn emit_solver() -> TokenStream {
             /// A solver whose QP kernel uses `settings` (iteration cap, tolerances).
             pub fn with_settings(settings: qp::Settings) -> Result<Self, qp::SetupError> {
                 let mut kernel = Kernel::new(qp::ArrayStorage::new(), settings)?;
-                // Structural zeros of A stay zero: per tick only the Toeplitz band is written.
+                // Structural zeros of A stay zero: per tick only the Toeplitz band of the plan
+                // columns is written. A soft row's slack column holds -1.
                 let data = kernel.data_mut();
                 data.A.fill(0.0);
                 for s in 0..STEPS {
                     for q in 0..ROWS_PER_STAGE {
-                        data.rho[s * ROWS_PER_STAGE + q] = if q < JOINTS {
-                            RHO_VELOCITY
-                        } else if q < 2 * JOINTS {
-                            RHO_SPRING
-                        } else {
-                            RHO_CONTACT
-                        };
+                        if SLACK_OFFSET[q] != usize::MAX {
+                            let col = PLAN + s * SOFT_PER_STAGE + SLACK_OFFSET[q];
+                            data.A[(s * ROWS_PER_STAGE + q) * VARIABLES + col] = -1.0;
+                        }
                     }
                 }
                 Ok(Self {
@@ -652,7 +671,7 @@ fn emit_condense() -> TokenStream {
                     self.c += 0.5 * DT * R_THETA_DOT * v * v;
                 }
             }
-            let qp::QpData { H, f, lb, ub, A, l, u, .. } = self.kernel.data_mut();
+            let qp::QpData { H, f, lb, ub, A, l, u } = self.kernel.data_mut();
             // Hessian and gradient: H[(j,a),(i,b)] = sum_k sigma_a(k-1-j) M_k[a][b] sigma_b(k-1-i)
             // over the three task terms, plus R_theta_dot on theta_dot (eq. 26).
             H.fill(0.0);
@@ -700,17 +719,24 @@ fn emit_condense() -> TokenStream {
                 f[a] -= rate * p.tau_prev[a];
                 self.c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
             }
-            for r in 0..VARIABLES {
-                for c in r + 1..VARIABLES {
+            for d in PLAN..VARIABLES {
+                H[d * VARIABLES + d] = SOFT_WEIGHT;
+            }
+            for r in 0..PLAN {
+                for c in r + 1..PLAN {
                     H[r * VARIABLES + c] = H[c * VARIABLES + r];
                 }
             }
-            // Bounds on the plan (eq. 7).
+            // Bounds on the plan (eq. 7); slacks are free.
             for j in 0..STEPS {
                 for a in 0..JOINTS {
                     lb[j * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
                     ub[j * JOINTS + a] = MOTOR_TORQUE_MAX[a];
                 }
+            }
+            for d in PLAN..VARIABLES {
+                lb[d] = f64::NEG_INFINITY;
+                ub[d] = f64::INFINITY;
             }
             // Rows of stage k = s + 1: motor velocity (eq. 6), joint torque, contacts (eq. 3).
             for s in 0..STEPS {
