@@ -2,16 +2,24 @@
 //! compliance with feed-forward (eq. 10), foot compliances of interaction-mode contacts, and
 //! the task wrench W_T (eq. 8) in the contract of docs/formulation.md.
 //!
-//! # Coordinates (**choice**)
+//! # Coordinates (**choice**: the CoM coordinates of eq. 39)
 //!
-//! The base rows of W_T are in the robot model's base coordinates: (v_x, v_z, omega_y) of the
-//! pelvis origin, world-aligned; their dual is (f_x, f_z, moment about the pelvis origin).
-//! In these coordinates the base rows of eq. 2 are the Newton-Euler equations of the whole
-//! robot, J_C,i,u comes straight from the sole frame Jacobian, and the gravity compensation
-//! is exactly the model's g_b(y). The paper's CoM coordinates (eq. 39) differ only by the
-//! wrench transform between the CoM and the pelvis origin, which is applied to the
-//! compliance wrench instead: a force F at the CoM and a moment M map to
-//! (F_x, F_z, M + r_z F_x - r_x F_z), r = x_c - p_pelvis (the base block of L^T in eq. 39).
+//! The base coordinates of W_T and of every J_C,i,u are x = (x_c, z_c, pitch): the CoM
+//! position and the pelvis pitch, with the joints q kept (eq. 39 with L = [L_b L_q], the CoM
+//! Jacobian and the pitch row). In the coordinates (x, q):
+//!
+//! * the gravity forces are [m g_0; 0]: the potential energy depends on z_c only, so
+//!   statics needs no joint gravity term and tau_d = -sum_i J_C,i,l^T W_C,i (eq. 10, the
+//!   sign of docs/formulation.md) holds exactly, as the MPC contract assumes;
+//! * m g_0 is taken from the robot model as L_b^-T g_b(y), so it is consistent with g(y)
+//!   (tested against (0, m g, 0) and a zero joint part g_q - L_q^T L_b^-T g_b);
+//! * a contact's Jacobian becomes J_C,i,u = J_b L_b^-1, J_C,i,l = J_q - J_b L_b^-1 L_q, with
+//!   J_b, J_q the base and joint columns of the sole frame Jacobian (rows v_x, v_z, omega_y
+//!   in sole axes) and, for the planar base, L_b^-1 = [1 0 -r_z; 0 1 r_x; 0 0 1],
+//!   r = x_c - p_pelvis.
+//!
+//! The model's own base coordinates (pelvis origin) would need the joint gravity g_q in
+//! tau_d, which the MPC contract (W_C = -X tau_hat) does not have.
 //!
 //! # Task wrench (eq. 8-10, 41)
 //!
@@ -20,16 +28,16 @@
 //! ```text
 //! W_x,d = K_CoM e + D_CoM e_dot                          (the wrench the contacts resist, eq. 9)
 //! W_ff  = Lambda a_d,  Lambda = diag(m, m, I_c)          (PD+ feed-forward of the desired accel.)
-//! W_T[base] = g_b(y) + map_r(W_ff - W_x,d)               (first line of eq. 10)
+//! W_T[base] = m g_0 - W_x,d + W_ff                       (first line of eq. 10)
 //! W_T[contact i] = W_C,i,d = K_i d_i + D_i d_i_dot       (interaction mode; 0 when balancing)
 //! ```
 //!
-//! with I_c the robot's rotational inertia about its CoM (from M's base block) and d_i the
-//! sole pose error (x, z, pitch, world axes). W_C,i,d is rotated into the sole axes, like the
-//! contact wrenches: the wrench the environment would exert on the foot (eq. 9-10), so
-//! tau_d = -J_C,i,l^T W_C,i,d drives the foot toward its goal. The linear momentum then obeys
-//! m x_c_ddot = m a_d - W_x,d exactly whenever the contacts produce W_T; the moment row acts
-//! on the angular momentum about the CoM (the hip compliance of ref. [4]).
+//! with I_c the robot's rotational inertia about its CoM (from M's base block; Lambda is
+//! approximated by this diagonal) and d_i the sole pose error (x, z, pitch, world axes).
+//! W_C,i,d is rotated into the sole axes, like the contact wrenches: the wrench the
+//! environment would exert on the foot (eq. 9-10), so tau_d = -J_C,i,l^T W_C,i,d drives the
+//! foot toward its goal. Whenever the contacts produce W_T, the linear momentum obeys
+//! m x_c_ddot = m a_d - W_x,d exactly (the CoM rows are Newton's law).
 
 use crate::mpc::ContactMode;
 use crate::robot::{BaseKind, FrameId, JacobianFrame, RobotError, RobotState, planar};
@@ -82,36 +90,28 @@ pub struct ComTask {
     pub Lambda: [f64; 3],
     /// r = x_c - p_pelvis (x, z).
     pub r: [f64; 2],
-    /// g_b(y): the base rows of the gravity forces.
-    pub g_b: [f64; 3],
+    /// m g_0 in CoM coordinates: L_b^-T g_b(y).
+    pub g_x: [f64; 3],
     /// W_ff = Lambda a_d.
     pub W_ff: [f64; 3],
 }
 
 impl ComTask {
-    /// The base rows of W_T for a compliance wrench `W_xd`: g_b + map_r(W_ff - W_xd).
+    /// The base rows of W_T for a compliance wrench `W_xd`: m g_0 - W_xd + W_ff.
     pub fn base_wrench(&self, W_xd: &[f64; 3]) -> [f64; 3] {
-        let F = [self.W_ff[0] - W_xd[0], self.W_ff[1] - W_xd[1]];
-        let M = self.W_ff[2] - W_xd[2];
-        self.g_b_plus(F, M)
+        core::array::from_fn(|k| self.g_x[k] - W_xd[k] + self.W_ff[k])
     }
 
-    /// The base rows of a derivative of W_T: only W_x,d varies (g_b, W_ff and r are held).
+    /// The base rows of a time derivative of W_T: only W_x,d varies (m g_0, W_ff held).
     pub fn base_wrench_rate(&self, W_xd_rate: &[f64; 3]) -> [f64; 3] {
-        let (F, M) = ([-W_xd_rate[0], -W_xd_rate[1]], -W_xd_rate[2]);
-        let m = map(self.r, F, M);
-        [m[0], m[1], m[2]]
-    }
-
-    fn g_b_plus(&self, F: [f64; 2], M: f64) -> [f64; 3] {
-        let m = map(self.r, F, M);
-        [self.g_b[0] + m[0], self.g_b[1] + m[1], self.g_b[2] + m[2]]
+        core::array::from_fn(|k| -W_xd_rate[k])
     }
 }
 
-/// A force F at the CoM and a moment M as base generalized forces (base block of L^T).
-fn map(r: [f64; 2], F: [f64; 2], M: f64) -> [f64; 3] {
-    [F[0], F[1], M + r[1] * F[0] - r[0] * F[1]]
+/// L_b^-1 (row-major) of the planar base for the lever arm r = x_c - p_pelvis: base velocity
+/// per CoM-coordinate velocity when the joints are still.
+pub fn base_from_com(r: [f64; 2]) -> [f64; 9] {
+    [1.0, 0.0, -r[1], 0.0, 1.0, r[0], 0.0, 0.0, 1.0]
 }
 
 /// W_x,d = K e + D e_dot (eq. 9).
@@ -140,12 +140,14 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 /// Kinematics of one planar contact at the current state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactKinematics {
-    /// J_C,i,u (3 x 3, row-major): rows (v_x, v_z, omega_y) in sole axes, base columns.
+    /// J_C,i,u (3 x 3, row-major): rows (v_x, v_z, omega_y) in sole axes, columns the CoM
+    /// coordinates (x_c, z_c, pitch).
     pub J_u: [f64; 9],
-    /// J_C,i,l (3 x 3, row-major): the contact's joint columns in its joint order.
+    /// J_C,i,l (3 x 3, row-major): the contact's joint columns (in the CoM coordinates) in
+    /// its joint order.
     pub J_l: [f64; 9],
-    /// Rows (v_x, v_z, omega_y) in sole axes for all joint columns (3 x n_joints,
-    /// row-major): tau_d = -J_q^T W_C,i also covers joints outside the contact's list.
+    /// All joint columns (3 x n_joints, row-major): tau_d = -J_q^T W_C,i also covers
+    /// joints outside the contact's list.
     pub J_q: Vec<f64>,
     /// Sole pose (x, z, pitch) and twist (v_x, v_z, omega_y), world axes.
     pub pose: [f64; 3],
@@ -169,6 +171,7 @@ impl ContactKinematics {
 pub struct JacobianBuffers {
     j6: DMatrix<f64>,
     j3: DMatrix<f64>,
+    com: DMatrix<f64>,
 }
 
 impl JacobianBuffers {
@@ -176,6 +179,7 @@ impl JacobianBuffers {
         Self {
             j6: DMatrix::zeros(6, n_dof),
             j3: DMatrix::zeros(3, n_dof),
+            com: DMatrix::zeros(3, n_dof),
         }
     }
 }
@@ -244,13 +248,22 @@ impl Balancer {
         }
         state.frame_jacobian(frame, JacobianFrame::Local, &mut buf.j6)?;
         planar::planar_rows(&buf.j6, &mut buf.j3)?;
+        state.com_jacobian(&mut buf.com)?;
+        let (y, c) = (state.y(), state.com());
+        let Tb = base_from_com([c.x - y[0], c.z - y[1]]);
+        // J_u = J_b L_b^-1; J_q' = J_q - J_u L_q (L_q: CoM rows x, z of the joint columns;
+        // the pitch row of L_q is zero).
         for a in 0..3 {
             for b in 0..3 {
-                out.J_u[a * 3 + b] = buf.j3[(a, b)];
-                out.J_l[a * 3 + b] = buf.j3[(a, 3 + joints[b])];
+                out.J_u[a * 3 + b] = (0..3).map(|k| buf.j3[(a, k)] * Tb[k * 3 + b]).sum();
             }
             for j in 0..nj {
-                out.J_q[a * nj + j] = buf.j3[(a, 3 + j)];
+                out.J_q[a * nj + j] = buf.j3[(a, 3 + j)]
+                    - out.J_u[a * 3] * buf.com[(0, 3 + j)]
+                    - out.J_u[a * 3 + 1] * buf.com[(2, 3 + j)];
+            }
+            for b in 0..3 {
+                out.J_l[a * 3 + b] = out.J_q[a * nj + joints[b]];
             }
         }
         let pose = state.frame_pose(frame)?;
@@ -280,6 +293,9 @@ impl Balancer {
         // M's base block about the pelvis origin: M_22 = I_o; I_c = I_o - m |r|^2.
         let I_c = (state.mass_matrix()[(2, 2)] - m * (r[0] * r[0] + r[1] * r[1])).max(0.0);
         let g = state.gravity_forces();
+        // m g_0 = L_b^-T g_b.
+        let Tb = base_from_com(r);
+        let g_x = core::array::from_fn(|k| (0..3).map(|i| Tb[i * 3 + k] * g[i]).sum());
         Ok(ComTask {
             e: [
                 c.x - reference.com[0],
@@ -293,7 +309,7 @@ impl Balancer {
             ],
             Lambda: [m, m, I_c],
             r,
-            g_b: [g[0], g[1], g[2]],
+            g_x,
             W_ff: [
                 m * reference.com_acc[0],
                 m * reference.com_acc[1],

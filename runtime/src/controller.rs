@@ -849,13 +849,14 @@ impl<P: PredictiveSolver> Predictive<P> {
 
 /// The parameter layout of `docs/formulation.md` from the extrapolation (Sec. VI.C):
 ///
-/// * CoM / hip: desired motion with constant acceleration plus the predicted error; the
-///   pelvis moves with them through the held lever arm r (P constant): base displacement
-///   and velocity are T (delta x_c, delta z_c, delta pitch), T = [1 0 -r_z; 0 1 r_x; 0 0 1].
-/// * Joints of contacts balancing now keep their sole still: q_k = q_0 + X T delta_k,
-///   q_dot = X T v_k, ... with X from [`standing_joint_map`] (J held constant). Other joints
-///   move on with their measured velocity. Stage 0 is the measurement (q, q_dot).
-/// * W_T: base rows from the predicted W_x,d (g_b, W_ff, r held), derivatives from the
+/// * CoM coordinates x = (x_c, z_c, pitch): desired motion with constant acceleration plus
+///   the predicted error, delta_k = v_d t + a_d t^2 / 2 + e_k - e_0, velocity
+///   v_d + a_d t + e_dot_k, and so on.
+/// * Joints of contacts balancing now keep their sole still (J_u x_dot + J_l q_dot = 0):
+///   q_k = q_0 + X delta_k, q_dot = X x_dot_k, ... with X from [`standing_joint_map`] (J held
+///   constant, P constant as in Sec. VII.A). Other joints move on with their measured
+///   velocity. Stage 0 is the measurement (q, q_dot).
+/// * W_T: base rows from the predicted W_x,d (m g_0 and W_ff held), derivatives from the
 ///   error ODE; contact rows W_C,i,d held (foot impedances neglected, Sec. VII.A) for
 ///   contacts in interaction mode at that stage, else 0; their derivatives 0.
 fn fill_params<const NJ: usize>(
@@ -897,21 +898,16 @@ fn fill_params<const NJ: usize>(
         p.J_u[9 * i..9 * i + 9].copy_from_slice(&inp.kin[i].J_u);
         p.J_l[9 * i..9 * i + 9].copy_from_slice(&inp.kin[i].J_l);
     }
-    let (rx, rz) = (task.r[0], task.r[1]);
-    let T = |v: [f64; 3]| [v[0] - rz * v[2], v[1] + rx * v[2], v[2]];
     let a_d = [b.com_acc[0], b.com_acc[1], b.pitch_acc];
     let v_d = [b.com_vel[0], b.com_vel[1], b.pitch_rate];
     for k in 0..=N {
         let t = k as f64 * ex.dt();
         let (e, e0) = (ex.e[k], ex.e[0]);
-        let delta = T(core::array::from_fn(|a| {
-            v_d[a] * t + 0.5 * a_d[a] * t * t + e[a] - e0[a]
-        }));
-        let vel = T(core::array::from_fn(|a| {
-            v_d[a] + a_d[a] * t + ex.e_dot[k][a]
-        }));
-        let acc = T(core::array::from_fn(|a| a_d[a] + ex.e_ddot[k][a]));
-        let jerk = T(ex.e_dddot[k]);
+        let delta: [f64; 3] =
+            core::array::from_fn(|a| v_d[a] * t + 0.5 * a_d[a] * t * t + e[a] - e0[a]);
+        let vel: [f64; 3] = core::array::from_fn(|a| v_d[a] + a_d[a] * t + ex.e_dot[k][a]);
+        let acc: [f64; 3] = core::array::from_fn(|a| a_d[a] + ex.e_ddot[k][a]);
+        let jerk = ex.e_dddot[k];
         let row = k * n;
         for j in 0..n {
             p.q[row + j] = m.q[j] + m.q_dot[j] * t;

@@ -366,9 +366,8 @@ fn parameters_follow_the_layout_and_the_extrapolation() {
         }
     }
 
-    // Standing contacts: the predicted joint motion keeps each sole still relative to the
-    // predicted base motion (J_u nu_b + J_l q_dot = 0); the base motion follows the CoM
-    // prediction through the held lever arm.
+    // Standing contacts: the predicted joint motion keeps each sole still given the
+    // predicted motion of the CoM coordinates (J_u x_dot + J_l q_dot = 0).
     for k in 1..=N {
         let t = k as f64 * cfg.horizon_dt;
         let mut c_dot = [0.0; 3];
@@ -388,8 +387,7 @@ fn parameters_follow_the_layout_and_the_extrapolation() {
             c_dot[a] = vd[a] + ad[a] * t + v;
             c_ddot[a] = ad[a] - (gains.D_com[a] * v + gains.K_com[a] * e) / task.Lambda[a];
         }
-        let T = |v: [f64; 3]| [v[0] - task.r[1] * v[2], v[1] + task.r[0] * v[2], v[2]];
-        let (nu_b, nu_b_dot) = (T(c_dot), T(c_ddot));
+        let (nu_b, nu_b_dot) = (c_dot, c_ddot);
         for i in 0..2 {
             let joints = [3 * i, 3 * i + 1, 3 * i + 2];
             for a in 0..3 {

@@ -81,10 +81,10 @@ fn static_staggered_double_stance_sums_to_the_weight_with_the_cop_inside() {
             "cop {cop}"
         );
     }
-    // The produced base wrench equals g_b (the moment row included).
-    let g = c.robot_state().gravity_forces();
+    // The produced base wrench (CoM coordinates) is m g_0 = (0, m g, 0): the moment row
+    // about the CoM vanishes.
     let kin = c.contact_kinematics();
-    for r in 0..3 {
+    for (r, want) in [0.0, mg, 0.0].into_iter().enumerate() {
         let produced: f64 = (0..2)
             .map(|i| {
                 (0..3)
@@ -93,9 +93,8 @@ fn static_staggered_double_stance_sums_to_the_weight_with_the_cop_inside() {
             })
             .sum();
         assert!(
-            (produced - g[r]).abs() <= 1e-6 * mg,
-            "row {r}: {produced} vs {}",
-            g[r]
+            (produced - want).abs() <= 1e-6 * mg,
+            "row {r}: {produced} vs {want}"
         );
     }
 }
