@@ -248,6 +248,43 @@ impl PredictiveSolver for NoPredictive {
     }
 }
 
+/// A borrowed solver behind `&mut dyn PredictiveSolver`, for callers that pick the
+/// generated solver at run time: `Controller::<NJ, DynSolver>::predictive(.., DynSolver(s))`.
+pub struct DynSolver<'a>(pub &'a mut dyn PredictiveSolver);
+
+impl core::fmt::Debug for DynSolver<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "DynSolver({:?})", self.0.dims())
+    }
+}
+
+impl PredictiveSolver for DynSolver<'_> {
+    fn dims(&self) -> MpcDims {
+        self.0.dims()
+    }
+    fn params_mut(&mut self) -> ParamsMut<'_> {
+        self.0.params_mut()
+    }
+    fn solve(&mut self) -> MpcReport {
+        self.0.solve()
+    }
+    fn reset_warm_start(&mut self) {
+        self.0.reset_warm_start()
+    }
+    fn solution(&self) -> &[f64] {
+        self.0.solution()
+    }
+    fn states(&self) -> &[f64] {
+        self.0.states()
+    }
+    fn torque_reference(&self) -> (&[f64], &[f64], &[f64]) {
+        self.0.torque_reference()
+    }
+    fn objective(&self) -> f64 {
+        self.0.objective()
+    }
+}
+
 /// The predictive distribution and its fallback memory.
 #[derive(Debug)]
 struct Predictive<P> {

@@ -9,7 +9,7 @@ use std::cell::Cell;
 
 use controller_support::*;
 use mpc_runtime::balancer::BalanceReference;
-use mpc_runtime::controller::{Controller, DistributionStatus, Reference};
+use mpc_runtime::controller::{Controller, DistributionStatus, Reference, TickTimer};
 use mpc_runtime::mpc::ContactMode;
 
 struct Counting;
@@ -125,4 +125,21 @@ fn ten_thousand_ticks_allocate_nothing() {
         stats.median * 1e6,
         stats.max * 1e6
     );
+}
+
+#[test]
+fn timer_reports_median_and_max_of_its_window() {
+    let mut t = TickTimer::new(5);
+    assert_eq!(t.stats().count, 0);
+    for v in [4.0, 1.0, 9.0] {
+        t.record(v);
+    }
+    let s = t.stats();
+    assert_eq!((s.count, s.median, s.max, s.last), (3, 4.0, 9.0, 9.0));
+    // The window keeps the last 5: 9, 2, 3, 8, 7 (4 and 1 dropped).
+    for v in [2.0, 3.0, 8.0, 7.0] {
+        t.record(v);
+    }
+    let s = t.stats();
+    assert_eq!((s.count, s.median, s.max, s.last), (5, 7.0, 9.0, 7.0));
 }

@@ -9,7 +9,7 @@ use mpc_runtime::balancer::{
     BalanceReference, Balancer, BalancerGains, FootGoal, compliance_wrench,
 };
 use mpc_runtime::controller::{
-    Controller, DistributionStatus, Extrapolation, Failure, FootReference, Reference,
+    Controller, DistributionStatus, DynSolver, Extrapolation, Failure, FootReference, Reference,
     TickErrorKind, expm3,
 };
 use mpc_runtime::mpc::{ContactMode, MpcDims, MpcReport, MpcStatus, ParamsMut, PredictiveSolver};
@@ -533,5 +533,32 @@ fn fallback_clips_and_exhausts_the_plan() {
         let max = cfg.joints[j].spring_torque_max;
         assert!(Mock::plan_tau_d(25, 1, j) > max);
         assert_eq!(cmd.tau_d[j], max);
+    }
+}
+
+#[test]
+fn a_solver_behind_dyn_drives_the_same_tick() {
+    let mut mock = Mock::new(vec![]);
+    let l = leg(0.3, -0.6);
+    let meas = at_rest([0.0, 0.78, 0.0], [l[0], l[1], l[2], l[0], l[1], l[2]]);
+    let feet = standing_feet();
+    let r = Reference {
+        balance: hold([0.02, 0.74], 0.0),
+        feet: &feet,
+        schedule: None,
+    };
+    let cmd = {
+        let mut c = Controller::<NJ, DynSolver>::predictive(
+            &model(),
+            config("c_runner_vea"),
+            DynSolver(&mut mock),
+        )
+        .unwrap();
+        c.tick(&meas, &r).unwrap()
+    };
+    assert_eq!(mock.solves, 1);
+    assert_eq!(mock.p[0].as_slice(), &meas.theta);
+    for j in 0..NJ {
+        assert_eq!(cmd.tau_d[j], Mock::plan_tau_d(1, 0, j));
     }
 }
