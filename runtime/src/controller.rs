@@ -288,7 +288,7 @@ impl PredictiveSolver for DynSolver<'_> {
 /// The predictive distribution and its fallback memory.
 #[derive(Debug)]
 struct Predictive<P> {
-    solver: P,
+    solver: Box<P>,
     dims: MpcDims,
     extrapolation: Extrapolation,
     /// Torque reference of the last solved plan, (N+1) x n each.
@@ -361,6 +361,17 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
         model: &RobotModel,
         cfg: ControllerConfig,
         solver: P,
+    ) -> Result<Self, ConfigError> {
+        Self::predictive_boxed(model, cfg, Box::new(solver))
+    }
+
+    /// [`Self::predictive`] for a solver already on the heap: generated solvers hold their
+    /// QP at fixed size (megabytes for the C-Runner specs), too large to pass by value on
+    /// a small thread stack.
+    pub fn predictive_boxed(
+        model: &RobotModel,
+        cfg: ControllerConfig,
+        solver: Box<P>,
     ) -> Result<Self, ConfigError> {
         let dims = solver.dims();
         if dims.joints != NJ
