@@ -25,9 +25,9 @@
 //!   successful tick is held with zero derivatives ([`DistributionStatus::Fallback`]). QP
 //!   data that overflowed (finite but absurd measurements) count as invalid input.
 //! * Predictive solver not [`MpcStatus::Solved`]: the torque reference of the last
-//!   successful plan, shifted by the number of ticks since it (its stage s, held at stage N
-//!   when the plan is exhausted; the horizon dt is assumed to equal the tick period for the
-//!   shift), tau_d clipped to +-spring_torque_max; the solver's warm start is reset.
+//!   successful plan at the time elapsed since it (ticks x dt, linear between its stages,
+//!   held at stage N when the plan is exhausted; the status reports the stage s below that
+//!   time), tau_d clipped to +-spring_torque_max; the solver's warm start is reset.
 //! * Singular configuration: the instantaneous distribution never inverts J_C,i,l and the
 //!   predictive extrapolation uses the damped inverse, so the torques stay finite;
 //!   [`CommandStatus::singular`] flags |det J_C,i,l| < [`SINGULAR_DET`] for a balancing
@@ -670,7 +670,7 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                     tau_d_last: &self.tau_d,
                     damping: self.cfg.jacobian_damping,
                 };
-                p.run(&inputs, &self.cfg.joints, &mut torque)?
+                p.run(&inputs, &self.cfg.joints, self.cfg.dt, &mut torque)?
             }
         };
 
@@ -810,6 +810,7 @@ impl<P: PredictiveSolver> Predictive<P> {
         &mut self,
         inp: &PredictiveInputs<'_, NJ>,
         joints: &[JointConfig],
+        tick_dt: f64,
         torque: &mut [TorqueReference; NJ],
     ) -> Result<DistributionStatus, TickErrorKind> {
         let d = self.dims;
@@ -881,14 +882,24 @@ impl<P: PredictiveSolver> Predictive<P> {
             }
             return Ok(DistributionStatus::Fallback { failure, stage: 0 });
         }
-        self.shift = (self.shift + 1).min(N);
-        let s = self.shift;
+        // Time since the plan, in stages (bounded: the count stops at the plan's end).
+        let h = self.extrapolation.dt();
+        let horizon_ticks = libm::ceil(N as f64 * h / tick_dt) as usize;
+        self.shift = (self.shift + 1).min(horizon_ticks.max(1));
+        let tau = (self.shift as f64 * tick_dt / h).min(N as f64);
+        let s = (libm::floor(tau) as usize).min(N);
+        let (s1, frac) = if s < N {
+            (s + 1, tau - s as f64)
+        } else {
+            (N, 0.0)
+        };
+        let lerp = |v: &[f64], j: usize| v[s * n + j] + frac * (v[s1 * n + j] - v[s * n + j]);
         for j in 0..n {
             let max = joints[j].spring_torque_max;
             torque[j] = TorqueReference {
-                tau_d: self.plan_tau_d[s * n + j].clamp(-max, max),
-                tau_d_dot: self.plan_tau_d_dot[s * n + j],
-                tau_d_ddot: self.plan_tau_d_ddot[s * n + j],
+                tau_d: lerp(&self.plan_tau_d, j).clamp(-max, max),
+                tau_d_dot: lerp(&self.plan_tau_d_dot, j),
+                tau_d_ddot: lerp(&self.plan_tau_d_ddot, j),
             };
         }
         Ok(DistributionStatus::Fallback { failure, stage: s })

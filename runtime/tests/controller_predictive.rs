@@ -428,7 +428,9 @@ fn parameters_follow_the_layout_and_the_extrapolation() {
 
 #[test]
 fn solver_failures_fall_back_to_the_shifted_plan() {
-    let cfg = config("c_runner_vea");
+    // One tick per horizon stage: the fallback lands exactly on the plan's stages.
+    let mut cfg = config("c_runner_vea");
+    cfg.dt = cfg.horizon_dt;
     let statuses = vec![
         MpcStatus::Solved,
         MpcStatus::MaxIterations,
@@ -490,7 +492,8 @@ fn solver_failures_fall_back_to_the_shifted_plan() {
 fn fallback_clips_and_exhausts_the_plan() {
     let mut statuses = vec![MpcStatus::Solved];
     statuses.extend([MpcStatus::NumericalError; N + 3]);
-    let cfg = config("c_runner_sea");
+    let mut cfg = config("c_runner_sea");
+    cfg.dt = cfg.horizon_dt;
     let mut c =
         Controller::<NJ, Mock>::predictive(&model(), cfg.clone(), Mock::new(statuses)).unwrap();
     let l = leg(0.3, -0.6);
@@ -560,5 +563,45 @@ fn a_solver_behind_dyn_drives_the_same_tick() {
     assert_eq!(mock.p[0].as_slice(), &meas.theta);
     for j in 0..NJ {
         assert_eq!(cmd.tau_d[j], Mock::plan_tau_d(1, 0, j));
+    }
+}
+
+#[test]
+fn fallback_interpolates_between_stages_at_the_tick_rate() {
+    // 1 ms ticks, 10 ms stages: after m failed ticks the reference is the plan at m ms.
+    let cfg = config("c_runner_sea");
+    assert_eq!((cfg.dt, cfg.horizon_dt), (1e-3, 1e-2));
+    let mut statuses = vec![MpcStatus::Solved];
+    statuses.extend([MpcStatus::MaxIterations; 150]);
+    let mut c = Controller::<NJ, Mock>::predictive(&model(), cfg, Mock::new(statuses)).unwrap();
+    let l = leg(0.3, -0.6);
+    let meas = at_rest([0.0, 0.78, 0.0], [l[0], l[1], l[2], l[0], l[1], l[2]]);
+    let feet = standing_feet();
+    let r = Reference {
+        balance: hold([0.02, 0.74], 0.0),
+        feet: &feet,
+        schedule: None,
+    };
+    c.tick(&meas, &r).unwrap();
+    for m in 1..=150usize {
+        let cmd = c.tick(&meas, &r).unwrap();
+        let t = (m as f64 * 0.1).min(N as f64);
+        let stage = (t.floor() as usize).min(N);
+        assert_eq!(
+            cmd.status.distribution,
+            DistributionStatus::Fallback {
+                failure: Failure::Mpc(MpcStatus::MaxIterations),
+                stage
+            }
+        );
+        for j in 0..NJ {
+            // The mock's plan is linear in the stage: 10 + k + 0.1 j.
+            let want = 10.0 + t + 0.1 * j as f64;
+            assert!(
+                (cmd.tau_d[j] - want).abs() < 1e-9,
+                "tick {m} joint {j}: {}",
+                cmd.tau_d[j]
+            );
+        }
     }
 }
