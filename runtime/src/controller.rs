@@ -131,7 +131,8 @@ pub struct Measurement<const NJ: usize> {
     pub theta_dot: [f64; NJ],
 }
 
-/// Mode and goal of one contact.
+/// Mode and goal of one contact. The goal drives the foot compliance W_C,i,d while the
+/// contact is in interaction mode, now or (predictive path) at a stage of the schedule.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FootReference {
     pub mode: ContactMode,

@@ -7,10 +7,11 @@ mod controller_support;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use controller_support::mock::{Mock, N};
 use controller_support::*;
 use mpc_runtime::balancer::BalanceReference;
 use mpc_runtime::controller::{Controller, DistributionStatus, Reference, TickTimer};
-use mpc_runtime::mpc::ContactMode;
+use mpc_runtime::mpc::{ContactMode, MpcStatus};
 
 struct Counting;
 
@@ -142,4 +143,53 @@ fn timer_reports_median_and_max_of_its_window() {
     }
     let s = t.stats();
     assert_eq!((s.count, s.median, s.max, s.last), (5, 7.0, 9.0, 7.0));
+}
+
+#[test]
+fn predictive_ticks_allocate_nothing_including_the_fallback() {
+    // A mock solver that fails every third solve: extrapolation, parameter filling and the
+    // shifted-plan fallback all run.
+    let statuses: Vec<MpcStatus> = (0..3000)
+        .map(|k| {
+            if k % 3 == 2 {
+                MpcStatus::MaxIterations
+            } else {
+                MpcStatus::Solved
+            }
+        })
+        .collect();
+    let mut c =
+        Controller::<NJ, Mock>::predictive(&model(), config("c_runner_sea"), Mock::new(statuses))
+            .unwrap();
+    let l = leg(0.3, -0.6);
+    let q0 = [l[0], l[1], l[2], l[0], l[1], l[2]];
+    let feet = standing_feet();
+    let mut schedule = vec![ContactMode::Balancing; N * 2];
+    for s in 5..N {
+        schedule[2 * s + 1] = ContactMode::Interaction;
+    }
+    let before = allocations();
+    let mut fallbacks = 0;
+    for k in 0..3000 {
+        let s = (k as f64 * 7e-3).sin();
+        let mut meas = at_rest([0.01 * s, 0.78, 0.0], q0);
+        meas.q_dot = [0.2 * s; NJ];
+        let r = Reference {
+            balance: hold([0.02 * s, 0.74], 0.0),
+            feet: &feet,
+            schedule: Some(&schedule),
+        };
+        let cmd = c.tick(&meas, &r).unwrap();
+        if matches!(cmd.status.distribution, DistributionStatus::Fallback { .. }) {
+            fallbacks += 1;
+        }
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "predictive ticks allocated {} times",
+        after - before
+    );
+    assert_eq!(fallbacks, 1000);
 }

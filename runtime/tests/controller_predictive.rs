@@ -4,6 +4,7 @@
 #![allow(non_snake_case)]
 mod controller_support;
 
+use controller_support::mock::{Mock, N};
 use controller_support::*;
 use mpc_runtime::balancer::{
     BalanceReference, Balancer, BalancerGains, FootGoal, compliance_wrench,
@@ -12,7 +13,7 @@ use mpc_runtime::controller::{
     Controller, DistributionStatus, DynSolver, Extrapolation, Failure, FootReference, Reference,
     TickErrorKind, expm3,
 };
-use mpc_runtime::mpc::{ContactMode, MpcDims, MpcReport, MpcStatus, ParamsMut, PredictiveSolver};
+use mpc_runtime::mpc::{ContactMode, MpcStatus};
 
 /// Closed-form solution of L e'' + D e' + K e = w (underdamped): (e, e_dot).
 fn analytic(L: f64, K: f64, D: f64, w: f64, e0: f64, v0: f64, t: f64) -> (f64, f64) {
@@ -101,131 +102,6 @@ fn expm3_matches_closed_forms() {
         (E[2][2], (-14.6f64).exp()),
     ] {
         assert!((got - want).abs() < 1e-11, "{got} vs {want}");
-    }
-}
-
-const N: usize = 10;
-
-/// Records the parameters; returns scripted statuses and a recognizable torque reference
-/// (stage k of the plan of solve number s: tau_d = 10 s + k + 0.1 j).
-#[derive(Debug)]
-struct Mock {
-    p: [Vec<f64>; 12],
-    modes: Vec<ContactMode>,
-    statuses: Vec<MpcStatus>,
-    solves: usize,
-    resets: usize,
-    tau: [Vec<f64>; 3],
-    x: Vec<f64>,
-}
-
-impl Mock {
-    fn new(statuses: Vec<MpcStatus>) -> Self {
-        let (n, td) = (NJ, 9);
-        let sizes = [
-            n,
-            n,
-            (N + 1) * n,
-            (N + 1) * n,
-            (N + 1) * n,
-            (N + 1) * n,
-            18,
-            18,
-            N * td,
-            N * td,
-            N * td,
-            n,
-        ];
-        Self {
-            p: sizes.map(|s| vec![f64::NAN; s]),
-            modes: vec![ContactMode::Balancing; N * 2],
-            statuses,
-            solves: 0,
-            resets: 0,
-            tau: core::array::from_fn(|_| vec![0.0; (N + 1) * n]),
-            x: vec![0.0; N * n],
-        }
-    }
-    fn plan_tau_d(solve: usize, k: usize, j: usize) -> f64 {
-        10.0 * solve as f64 + k as f64 + 0.1 * j as f64
-    }
-}
-
-impl PredictiveSolver for Mock {
-    fn dims(&self) -> MpcDims {
-        MpcDims {
-            joints: NJ,
-            contacts: 2,
-            wrench_dim: 3,
-            base_dofs: 3,
-            steps: N,
-            variables: N * NJ,
-            rows: N * 22,
-        }
-    }
-    fn params_mut(&mut self) -> ParamsMut<'_> {
-        let [
-            theta,
-            theta_dot,
-            q,
-            q_dot,
-            q_ddot,
-            q_dddot,
-            J_u,
-            J_l,
-            w,
-            wd,
-            wdd,
-            tau_prev,
-        ] = &mut self.p;
-        ParamsMut {
-            theta,
-            theta_dot,
-            q,
-            q_dot,
-            q_ddot,
-            q_dddot,
-            J_u,
-            J_l,
-            w_task: w,
-            w_task_dot: wd,
-            w_task_ddot: wdd,
-            modes: &mut self.modes,
-            tau_prev,
-        }
-    }
-    fn solve(&mut self) -> MpcReport {
-        self.solves += 1;
-        for k in 0..=N {
-            for j in 0..NJ {
-                self.tau[0][k * NJ + j] = Self::plan_tau_d(self.solves, k, j);
-                self.tau[1][k * NJ + j] = 3.0 * k as f64 - j as f64;
-                self.tau[2][k * NJ + j] = 50.0 + j as f64;
-            }
-        }
-        MpcReport {
-            status: self
-                .statuses
-                .get(self.solves - 1)
-                .copied()
-                .unwrap_or(MpcStatus::Solved),
-            iterations: 7,
-        }
-    }
-    fn reset_warm_start(&mut self) {
-        self.resets += 1;
-    }
-    fn solution(&self) -> &[f64] {
-        &self.x
-    }
-    fn states(&self) -> &[f64] {
-        &self.x
-    }
-    fn torque_reference(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.tau[0], &self.tau[1], &self.tau[2])
-    }
-    fn objective(&self) -> f64 {
-        0.0
     }
 }
 

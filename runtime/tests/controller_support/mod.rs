@@ -3,6 +3,8 @@
 //! clarabel as an independent reference.
 #![allow(dead_code)]
 
+pub mod mock;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
