@@ -619,7 +619,7 @@ impl Solver {
                 self.c += 0.5 * DT * R_THETA_DOT * v * v;
             }
         }
-        let qp::QpData { H, f, lb, ub, A, l, u } = self.kernel.data_mut();
+        let qp::QpData { H, f, lb, ub, A, l, u, .. } = self.kernel.data_mut();
         H.fill(0.0);
         f.fill(0.0);
         for s in 0..STEPS {
@@ -837,9 +837,10 @@ impl PredictiveSolver for Solver {
             qp::Status::PrimalInfeasible { .. } => MpcStatus::Infeasible,
             qp::Status::MaxIterations => MpcStatus::MaxIterations,
             qp::Status::InvalidInput(_) => MpcStatus::InvalidInput,
-            qp::Status::Unsolved | qp::Status::NotConvex | qp::Status::NumericalError => {
-                MpcStatus::NumericalError
-            }
+            qp::Status::Unsolved
+            | qp::Status::NotConvex
+            | qp::Status::NumericalError
+            | qp::Status::CapacityExceeded => MpcStatus::NumericalError,
         };
         self.solution.copy_from_slice(self.kernel.x());
         self.predict();

@@ -14,6 +14,18 @@
 //! rows. A linearly dependent new normal makes a pure dual ("partial") step that drops a
 //! constraint, or proves infeasibility.
 //!
+//! # Soft rows
+//!
+//! Row i with a finite penalty `rho_i > 0` (in [`QpData::rho`]; [`HARD`] otherwise) is soft:
+//! it gets a free slack `s_i` costing `rho_i/2 s_i^2` and reads `l_i <= a_i'x - s_i <= u_i`.
+//! The slacks are not variables of the data: the kernel works in the augmented space
+//! (x, s) with `H_aug = blockdiag(H, diag(rho))` and brings the coordinate of `s_i` in only
+//! when row i first enters the working set during a solve (J gains the entry
+//! `1/sqrt(rho_i)` on a new inactive column; the row's normal is `[a_i; -1]`). The working
+//! dimension n + (slacks brought in) is bounded by the storage's capacity W; a solve that
+//! would exceed it stops with [`Status::CapacityExceeded`]. A soft row's normal is never
+//! dependent on the others, so soft rows never make a problem infeasible.
+//!
 //! # Multipliers (sign convention)
 //!
 //! With row multipliers `y` and bound multipliers `z` the KKT conditions are
@@ -24,7 +36,8 @@
 //! ```
 //!
 //! i.e. a positive multiplier pushes against an upper side, a negative one against a lower
-//! side (the OSQP / qpsolvers convention).
+//! side (the OSQP / qpsolvers convention). For a soft row stationarity in `s_i` gives
+//! `y_i = rho_i s_i`.
 //!
 //! # Storage
 //!
@@ -65,6 +78,9 @@ pub use storage::{ArrayStorage, QpData, QpDataRef, Storage, Work};
 /// Magnitude from which a bound counts as infinite.
 pub const INFINITY: f64 = 1e20;
 
+/// The penalty of a hard row (any penalty >= [`INFINITY`] counts as hard).
+pub const HARD: f64 = f64::INFINITY;
+
 /// A constraint of the problem: a simple bound on `x[i]` or row `i` of `l <= Ax <= u`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Constraint {
@@ -100,6 +116,8 @@ pub enum InputError {
     NanBound(Constraint),
     /// Lower side above upper side, or an equality at infinity.
     CrossedBounds(Constraint),
+    /// `rho[row]` is NaN or <= 0 (a soft row needs a penalty > 0; [`HARD`] for a hard row).
+    InvalidPenalty(usize),
 }
 
 /// Outcome of a solve.
@@ -123,18 +141,23 @@ pub enum Status {
     NumericalError,
     /// The data contain NaN / infinite entries where not allowed, or crossed bounds.
     InvalidInput(InputError),
+    /// More soft-row slacks entered the working space than the storage's capacity W - n
+    /// allows; x is the last iterate. Reported as numerical_error: a sizing problem.
+    CapacityExceeded,
 }
 
 impl Status {
     /// The exchange-format name: solved, infeasible, max_iterations, numerical_error,
-    /// invalid_input (non-convex H is reported as numerical_error).
+    /// invalid_input (non-convex H and exceeded capacity are reported as numerical_error).
     pub fn as_str(&self) -> &'static str {
         match self {
             Status::Unsolved => "unsolved",
             Status::Solved => "solved",
             Status::PrimalInfeasible { .. } => "infeasible",
             Status::MaxIterations => "max_iterations",
-            Status::NotConvex | Status::NumericalError => "numerical_error",
+            Status::NotConvex | Status::NumericalError | Status::CapacityExceeded => {
+                "numerical_error"
+            }
             Status::InvalidInput(_) => "invalid_input",
         }
     }
@@ -150,6 +173,9 @@ pub enum SetupError {
         got: usize,
         expected: usize,
     },
+    /// The working dimension capacity is below the number of variables.
+    #[error("working dimension capacity {capacity} is below the {variables} variables")]
+    Capacity { capacity: usize, variables: usize },
     /// A setting is out of range.
     #[error("setting {name}: {message}")]
     Setting {

@@ -139,3 +139,60 @@ fn solves_do_not_allocate() {
     assert!(solved > 300, "only {solved} solved");
     assert!(objective_sum.is_finite());
 }
+
+#[test]
+fn soft_solves_do_not_allocate() {
+    const W: usize = N + M;
+    let mut fixed =
+        Box::new(QpSolver::new(ArrayStorage::<N, M, W>::new(), Settings::default()).unwrap());
+    let mut dynamic =
+        QpSolver::new(VecStorage::with_capacity(N, M, W), Settings::default()).unwrap();
+    let mut solved = 0usize;
+    let mut slack_min = f64::INFINITY;
+    let allocations = count_during(|| {
+        for k in 0..200 {
+            for s in 0..2 {
+                let warm = k % 2 == 1;
+                let d = if s == 0 {
+                    fixed.data_mut()
+                } else {
+                    dynamic.data_mut()
+                };
+                fill(d.H, d.f, d.lb, d.ub, d.A, d.l, d.u, k);
+                // Every third row soft; row 1 contradicts row 0 (violated at any x).
+                for (i, r) in d.rho.iter_mut().enumerate() {
+                    *r = if i % 3 == 1 {
+                        0.5 + i as f64
+                    } else {
+                        f64::INFINITY
+                    };
+                }
+                let (a0, rest) = d.A.split_at_mut(N);
+                rest[..N].copy_from_slice(a0);
+                d.l[1] = d.u[0] + 1.0;
+                d.u[1] = f64::INFINITY;
+                let st = match (s, warm) {
+                    (0, false) => fixed.solve(),
+                    (0, true) => fixed.solve_warm(),
+                    (_, false) => dynamic.solve(),
+                    (_, true) => dynamic.solve_warm(),
+                };
+                if st == Status::Solved {
+                    solved += 1;
+                    let sl = if s == 0 {
+                        fixed.slacks()[1]
+                    } else {
+                        dynamic.slacks()[1]
+                    };
+                    slack_min = slack_min.min(-sl);
+                }
+            }
+        }
+    });
+    assert_eq!(allocations, 0, "the soft solve path allocated");
+    assert_eq!(fixed.x(), dynamic.x());
+    assert_eq!(fixed.slacks(), dynamic.slacks());
+    assert!(solved > 200, "only {solved} solved");
+    // a_0'x <= u_0 (hard) and a_0'x - s_1 >= u_0 + 1 (soft) force s_1 <= -1.
+    assert!(slack_min >= 1.0 - 1e-9, "slack {slack_min}");
+}

@@ -7,7 +7,7 @@
 
 use mpc_spec::{Hardness, Spec, SpecError};
 use proc_macro2::TokenStream;
-use quote::{format_ident, quote};
+use quote::quote;
 
 use super::literal::{f64_array, f64_array2, f64_lit, usize_array, usize_lit};
 use super::rows::contact_row_table;
@@ -18,9 +18,7 @@ pub fn module_body(spec: &Spec) -> Result<TokenStream, SpecError> {
     let n = spec.n_joints();
     let nc = spec.n_contacts();
     let w = spec.wrench_dim;
-    let nb = spec.base_dofs;
     let steps = spec.horizon.steps;
-    let task_dim = spec.task_dim();
     let tables = joint_tables(spec)?;
     let rows_per_contact = contact_row_table(spec, 0).len();
     let rows_per_stage = 2 * n + nc * rows_per_contact;
@@ -40,7 +38,6 @@ pub fn module_body(spec: &Spec) -> Result<TokenStream, SpecError> {
     let cost_consts = emit_cost(spec);
     let params = emit_params();
     let solver = emit_solver();
-    let _ = (nb, task_dim);
     Ok(quote! {
         #![doc = #header]
         #![allow(non_snake_case, clippy::needless_range_loop, clippy::excessive_precision)]
@@ -361,7 +358,6 @@ fn emit_solver() -> TokenStream {
     let solve = emit_solve();
     let condense = emit_condense();
     let outputs = emit_outputs();
-    let _ = format_ident!("unused");
     quote! {
         /// The QP kernel at this problem's size.
         pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS>>;
@@ -519,7 +515,10 @@ fn emit_solve() -> TokenStream {
                 qp::Status::PrimalInfeasible { .. } => MpcStatus::Infeasible,
                 qp::Status::MaxIterations => MpcStatus::MaxIterations,
                 qp::Status::InvalidInput(_) => MpcStatus::InvalidInput,
-                qp::Status::Unsolved | qp::Status::NotConvex | qp::Status::NumericalError => {
+                qp::Status::Unsolved
+                | qp::Status::NotConvex
+                | qp::Status::NumericalError
+                | qp::Status::CapacityExceeded => {
                     MpcStatus::NumericalError
                 }
             };
@@ -671,7 +670,7 @@ fn emit_condense() -> TokenStream {
                     self.c += 0.5 * DT * R_THETA_DOT * v * v;
                 }
             }
-            let qp::QpData { H, f, lb, ub, A, l, u } = self.kernel.data_mut();
+            let qp::QpData { H, f, lb, ub, A, l, u, .. } = self.kernel.data_mut();
             // Hessian and gradient: H[(j,a),(i,b)] = sum_k sigma_a(k-1-j) M_k[a][b] sigma_b(k-1-i)
             // over the three task terms, plus R_theta_dot on theta_dot (eq. 26).
             H.fill(0.0);

@@ -56,12 +56,14 @@ pub(crate) enum Factor {
     Singular,
 }
 
-/// L^-1 of H + shift I = LL' into `out` (row-major, lower triangle; the upper part zeroed),
-/// reading the lower triangle of H. `tmp` has length n.
+/// L^-1 of H + shift I = LL' into `out` (row-major with row stride `ld >= n`, lower
+/// triangle; columns i+1..n of row i zeroed), reading the lower triangle of H. `tmp` has
+/// length n.
 pub(crate) fn cholesky_inverse(
     H: &[f64],
     shift: f64,
     n: usize,
+    ld: usize,
     out: &mut [f64],
     tmp: &mut [f64],
     pivot_tol: f64,
@@ -70,10 +72,10 @@ pub(crate) fn cholesky_inverse(
     // Cholesky, row by row: L[i][j] = (H[i][j] - L[i][..j] . L[j][..j]) / L[j][j].
     for i in 0..n {
         for j in 0..=i {
-            let (done, row_i) = out.split_at_mut(i * n);
+            let (done, row_i) = out.split_at_mut(i * ld);
             let li = &mut row_i[..n];
             let lj: &[f64] = if j < i {
-                &done[j * n..j * n + j]
+                &done[j * ld..j * ld + j]
             } else {
                 &li[..j]
             };
@@ -84,7 +86,7 @@ pub(crate) fn cholesky_inverse(
             };
             let s = h - dot(&li[..j], lj);
             if j < i {
-                li[j] = s / done[j * n + j];
+                li[j] = s / done[j * ld + j];
             } else {
                 let hii = h;
                 if s <= pivot_tol * hii.abs() || s.is_nan() {
@@ -99,7 +101,7 @@ pub(crate) fn cholesky_inverse(
                 li[i] = libm::sqrt(s);
             }
         }
-        for v in &mut out[i * n + i + 1..(i + 1) * n] {
+        for v in &mut out[i * ld + i + 1..i * ld + n] {
             *v = 0.0;
         }
     }
@@ -107,11 +109,11 @@ pub(crate) fn cholesky_inverse(
     for i in 0..n {
         let t = &mut tmp[..i];
         t.fill(0.0);
-        let (done, row_i) = out.split_at_mut(i * n);
+        let (done, row_i) = out.split_at_mut(i * ld);
         for k in 0..i {
             let lik = row_i[k];
             if lik != 0.0 {
-                axpy(lik, &done[k * n..k * n + k + 1], &mut t[..k + 1]);
+                axpy(lik, &done[k * ld..k * ld + k + 1], &mut t[..k + 1]);
             }
         }
         let inv = 1.0 / row_i[i];
@@ -134,7 +136,7 @@ mod tests {
         let mut Li = [0.0; 9];
         let mut tmp = [0.0; 3];
         assert_eq!(
-            cholesky_inverse(&H, 0.0, 3, &mut Li, &mut tmp, 1e-14),
+            cholesky_inverse(&H, 0.0, 3, 3, &mut Li, &mut tmp, 1e-14),
             Factor::Ok
         );
         for i in 0..3 {
@@ -151,12 +153,12 @@ mod tests {
         }
         let indefinite = [1.0, 2.0, 2.0, 1.0];
         assert_eq!(
-            cholesky_inverse(&indefinite, 0.0, 2, &mut Li[..4], &mut tmp, 1e-14),
+            cholesky_inverse(&indefinite, 0.0, 2, 2, &mut Li[..4], &mut tmp, 1e-14),
             Factor::NotConvex
         );
         let singular = [1.0, 1.0, 1.0, 1.0];
         assert_eq!(
-            cholesky_inverse(&singular, 0.0, 2, &mut Li[..4], &mut tmp, 1e-14),
+            cholesky_inverse(&singular, 0.0, 2, 2, &mut Li[..4], &mut tmp, 1e-14),
             Factor::Singular
         );
     }

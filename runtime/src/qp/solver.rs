@@ -5,10 +5,18 @@
 //! Constraints are written `s * c'x >= s * b` with `s = +1` for a lower side (`b = lo`) and
 //! `s = -1` for an upper side (`b = hi`); `J'N = [R; 0]` with `J = L^-T Q` (`Jt` holds J'
 //! row-major, so rows of Jt are the columns of J) and R upper triangular, stored by columns.
+//!
+//! The space is the augmented one of soft rows (see [`super`]): coordinates `0..n` are x,
+//! coordinates `n..nw` the slacks brought in so far (`slot[i]` is row i's coordinate,
+//! `coord_row` the inverse). Jt and R have row stride W (the capacity); only the leading
+//! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{Factor, axpy, cholesky_inverse, dot, rotate, two_rows};
 use super::storage::{QpData, QpDataRef, Storage, Work};
-use super::{Active, Constraint, INFINITY, InputError, Settings, SetupError, Side, Status};
+use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
+
+/// `slot[i]` of a row without a slack coordinate.
+const NONE: usize = usize::MAX;
 
 /// The dense QP solver over a storage `S` (see the module docs of [`super`]).
 #[derive(Debug)]
@@ -17,6 +25,8 @@ pub struct QpSolver<S: Storage> {
     settings: Settings,
     n: usize,
     m: usize,
+    /// Capacity of the working dimension (n plus the slacks one solve may bring in).
+    cap: usize,
     /// Working-set size.
     q: usize,
     iterations: usize,
@@ -28,10 +38,16 @@ impl<S: Storage> QpSolver<S> {
     /// Checks the storage's buffer lengths once; afterwards no operation allocates or can
     /// index out of bounds.
     pub fn new(mut storage: S, settings: Settings) -> Result<Self, SetupError> {
-        let (n, m) = (storage.n(), storage.m());
+        let (n, m, cap) = (storage.n(), storage.m(), storage.w());
+        if cap < n {
+            return Err(SetupError::Capacity {
+                capacity: cap,
+                variables: n,
+            });
+        }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 27] = [
+            let checks: [(&'static str, usize, usize); 31] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -39,26 +55,30 @@ impl<S: Storage> QpSolver<S> {
                 ("A", data.A.len(), m * n),
                 ("l", data.l.len(), m),
                 ("u", data.u.len(), m),
-                ("Jt", w.Jt.len(), n * n),
-                ("R", w.R.len(), n * n),
-                ("x", w.x.len(), n),
-                ("d", w.d.len(), n),
-                ("z", w.z.len(), n),
-                ("r", w.r.len(), n),
-                ("uact", w.uact.len(), n),
+                ("rho", data.rho.len(), m),
+                ("Jt", w.Jt.len(), cap * cap),
+                ("R", w.R.len(), cap * cap),
+                ("x", w.x.len(), cap),
+                ("d", w.d.len(), cap),
+                ("z", w.z.len(), cap),
+                ("r", w.r.len(), cap),
+                ("uact", w.uact.len(), cap),
                 ("zb", w.zb.len(), n),
                 ("feff", w.feff.len(), n),
                 ("xprev", w.xprev.len(), n),
-                ("act_id", w.act_id.len(), n),
-                ("act_side", w.act_side.len(), n),
-                ("warm_id", w.warm_id.len(), n),
-                ("warm_side", w.warm_side.len(), n),
+                ("act_id", w.act_id.len(), cap),
+                ("act_side", w.act_side.len(), cap),
+                ("warm_id", w.warm_id.len(), cap),
+                ("warm_side", w.warm_side.len(), cap),
                 ("bstate", w.bstate.len(), n),
                 ("Ax", w.Ax.len(), m),
                 ("rnorm", w.rnorm.len(), m),
                 ("rpath", w.rpath.len(), m),
                 ("y", w.y.len(), m),
                 ("rstate", w.rstate.len(), m),
+                ("slot", w.slot.len(), m),
+                ("coord_row", w.coord_row.len(), cap),
+                ("sl", w.sl.len(), m),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -75,6 +95,7 @@ impl<S: Storage> QpSolver<S> {
             settings,
             n,
             m,
+            cap,
             q: 0,
             iterations: 0,
             status: Status::Unsolved,
@@ -89,6 +110,10 @@ impl<S: Storage> QpSolver<S> {
     /// Number of rows of A.
     pub fn m(&self) -> usize {
         self.m
+    }
+    /// Capacity of the working dimension (n plus the soft-row slacks one solve may use).
+    pub fn capacity(&self) -> usize {
+        self.cap
     }
     pub fn settings(&self) -> &Settings {
         &self.settings
@@ -105,7 +130,8 @@ impl<S: Storage> QpSolver<S> {
         self.storage.data()
     }
 
-    /// Copies dense row-major data in (checking lengths): a convenience for tests and files.
+    /// Copies dense row-major data in (checking lengths), every row hard: a convenience for
+    /// tests and files.
     pub fn load(
         &mut self,
         H: &[f64],
@@ -142,6 +168,32 @@ impl<S: Storage> QpSolver<S> {
         d.A.copy_from_slice(A);
         d.l.copy_from_slice(l);
         d.u.copy_from_slice(u);
+        d.rho.fill(HARD);
+        Ok(())
+    }
+
+    /// [`Self::load`] with row penalties `rho` ([`HARD`] or a finite value > 0 per row).
+    #[allow(clippy::too_many_arguments)]
+    pub fn load_soft(
+        &mut self,
+        H: &[f64],
+        f: &[f64],
+        lb: &[f64],
+        ub: &[f64],
+        A: &[f64],
+        l: &[f64],
+        u: &[f64],
+        rho: &[f64],
+    ) -> Result<(), SetupError> {
+        if rho.len() != self.m {
+            return Err(SetupError::Length {
+                name: "rho",
+                got: rho.len(),
+                expected: self.m,
+            });
+        }
+        self.load(H, f, lb, ub, A, l, u)?;
+        self.data_mut().rho.copy_from_slice(rho);
         Ok(())
     }
 
@@ -154,15 +206,21 @@ impl<S: Storage> QpSolver<S> {
     pub fn iterations(&self) -> usize {
         self.iterations
     }
-    /// 1/2 x'Hx + f'x at [`Self::x`] (NaN before a solve or after invalid input).
+    /// 1/2 x'Hx + f'x + sum rho_i/2 s_i^2 at [`Self::x`], [`Self::slacks`] (NaN before a
+    /// solve or after invalid input).
     pub fn objective(&self) -> f64 {
         self.objective
     }
-    /// The last iterate (the solution if solved).
+    /// The last iterate (the solution if solved): the n variables.
     pub fn x(&self) -> &[f64] {
-        self.storage.work().x
+        &self.storage.work().x[..self.n]
     }
-    /// Row multipliers y (sign convention in the module docs of [`super`]).
+    /// The slack of every row at the last iterate: s_i of a soft row, 0 for a hard one.
+    pub fn slacks(&self) -> &[f64] {
+        self.storage.work().sl
+    }
+    /// Row multipliers y (sign convention in the module docs of [`super`]; `y_i = rho_i s_i`
+    /// for a soft row).
     pub fn row_duals(&self) -> &[f64] {
         self.storage.work().y
     }
@@ -189,14 +247,15 @@ impl<S: Storage> QpSolver<S> {
     }
 
     /// Replaces the stored working set (the start of the next [`Self::solve_warm`]). Entries
-    /// with out-of-range indices, duplicates and entries beyond n are skipped; returns how
-    /// many were kept. Whether they can be used is decided by the solve.
+    /// with out-of-range indices, duplicates and entries beyond the capacity are skipped;
+    /// returns how many were kept. Whether they can be used is decided by the solve.
     pub fn set_working_set(&mut self, set: &[Active]) -> usize {
         let (n, m) = (self.n, self.m);
+        let cap = self.cap;
         let (_, w) = self.storage.parts();
         let mut q = 0;
         for a in set {
-            if q >= n {
+            if q >= cap {
                 break;
             }
             let id = match a.constraint {
@@ -229,12 +288,14 @@ impl<S: Storage> QpSolver<S> {
     }
 
     fn run(&mut self, warm: bool) -> Status {
-        let (n, m) = (self.n, self.m);
+        let (n, m, cap) = (self.n, self.m, self.cap);
         let q_warm = if warm { self.q } else { 0 };
         let (data, w) = self.storage.parts();
         let mut k = Kernel {
             n,
             m,
+            cap,
+            nw: n,
             q: 0,
             iter: 0,
             path: 0.0,
@@ -247,6 +308,7 @@ impl<S: Storage> QpSolver<S> {
             A: data.A,
             l: data.l,
             u: data.u,
+            rho: data.rho,
             w,
         };
         let status = k.solve(q_warm);
@@ -265,10 +327,15 @@ impl<S: Storage> QpSolver<S> {
 struct Kernel<'a> {
     n: usize,
     m: usize,
+    /// Capacity of the working dimension, also the row stride of Jt and R.
+    cap: usize,
+    /// Working dimension: n plus the slack coordinates brought in so far.
+    nw: usize,
     q: usize,
     iter: usize,
-    /// Length of the path x has travelled (sum of step norms): a row whose distance to its
-    /// sides at its last evaluation exceeds the path since then cannot be violated.
+    /// Length of the path x has travelled (sum of step norms in the augmented space): a row
+    /// whose distance to its sides at its last evaluation exceeds the path since then (times
+    /// its augmented norm) cannot be violated.
     path: f64,
     /// The proximal weight in use (0: plain solve with f; else the linear term is feff).
     prox: f64,
@@ -280,6 +347,7 @@ struct Kernel<'a> {
     A: &'a [f64],
     l: &'a [f64],
     u: &'a [f64],
+    rho: &'a [f64],
     w: Work<'a>,
 }
 
@@ -310,6 +378,11 @@ impl Kernel<'_> {
         lo == hi
     }
 
+    /// Row i is soft (validated: rho is a number > 0).
+    fn soft(&self, i: usize) -> bool {
+        self.rho[i] < INFINITY
+    }
+
     /// The side value b of `s c'x >= s b` times s.
     fn rhs(&self, c: usize, side: i8) -> f64 {
         let (lo, hi) = self.sides(c);
@@ -320,12 +393,19 @@ impl Kernel<'_> {
         &self.A[i * self.n..(i + 1) * self.n]
     }
 
+    /// a_i'x - s_i (s_i = 0 while row i has no coordinate).
+    fn row_value(&self, i: usize) -> f64 {
+        let v = dot(self.row(i), &self.w.x[..self.n]);
+        let t = self.w.slot[i];
+        if t == NONE { v } else { v - self.w.x[t] }
+    }
+
     /// s c'x - s b (>= 0 when satisfied).
     fn slack(&self, c: usize, side: i8) -> f64 {
         let v = if c < self.n {
             self.w.x[c]
         } else {
-            dot(self.row(c - self.n), self.w.x)
+            self.row_value(c - self.n)
         };
         f64::from(side) * v - self.rhs(c, side)
     }
@@ -346,7 +426,33 @@ impl Kernel<'_> {
         }
     }
 
-    /// Validates data and computes row norms; returns an infeasible zero row if any.
+    /// Gives soft row i its slack coordinate if it has none: H_aug gains rho_i on a new
+    /// diagonal entry, so J gains the column e_t / sqrt(rho_i), appended as an inactive one
+    /// (the working normals have no component there, J'N = [R; 0] is unchanged). False if
+    /// the capacity is used up.
+    fn ensure_slot(&mut self, i: usize) -> bool {
+        if self.w.slot[i] != NONE {
+            return true;
+        }
+        let (t, ld) = (self.nw, self.cap);
+        if t >= ld {
+            return false;
+        }
+        for j in 0..t {
+            self.w.Jt[j * ld + t] = 0.0;
+        }
+        let row = &mut self.w.Jt[t * ld..t * ld + t + 1];
+        row.fill(0.0);
+        row[t] = 1.0 / libm::sqrt(self.rho[i]);
+        self.w.x[t] = 0.0;
+        self.w.slot[i] = t;
+        self.w.coord_row[t] = i;
+        self.nw = t + 1;
+        true
+    }
+
+    /// Validates data and computes row norms (of the augmented normal [a_i; -1] for a soft
+    /// row); returns an infeasible zero hard row if any.
     fn validate(&mut self) -> Result<Option<Active>, Status> {
         let n = self.n;
         for i in 0..n {
@@ -377,6 +483,10 @@ impl Kernel<'_> {
         }
         let mut zero_row = None;
         for i in 0..self.m {
+            let rho = self.rho[i];
+            if rho.is_nan() || rho <= 0.0 {
+                return Err(Status::InvalidInput(InputError::InvalidPenalty(i)));
+            }
             let row = &self.A[i * n..(i + 1) * n];
             if let Some(j) = row.iter().position(|v| !finite(*v)) {
                 return Err(Status::InvalidInput(InputError::NonFiniteRow {
@@ -384,7 +494,8 @@ impl Kernel<'_> {
                     col: j,
                 }));
             }
-            let nrm = libm::sqrt(dot(row, row));
+            let soft = rho < INFINITY;
+            let nrm = libm::sqrt(dot(row, row) + if soft { 1.0 } else { 0.0 });
             self.w.rnorm[i] = nrm;
             if nrm == 0.0 && zero_row.is_none() {
                 let tol = self.s.primal_tol;
@@ -410,6 +521,9 @@ impl Kernel<'_> {
         self.w.warm_id[..q_warm].copy_from_slice(&self.w.act_id[..q_warm]);
         self.w.warm_side[..q_warm].copy_from_slice(&self.w.act_side[..q_warm]);
         self.q = 0;
+        self.nw = n;
+        self.w.slot.fill(NONE);
+        self.w.sl.fill(0.0);
         self.w.bstate.fill(0);
         self.w.rstate.fill(0);
         self.w.y.fill(0.0);
@@ -423,12 +537,13 @@ impl Kernel<'_> {
             }
         };
         self.prox = 0.0;
-        let mut factor = cholesky_inverse(self.H, 0.0, n, self.w.Jt, self.w.d, self.s.pivot_tol);
+        let (ld, tol) = (self.cap, self.s.pivot_tol);
+        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
         if factor == Factor::Singular && self.s.prox > 0.0 {
             self.prox = self.s.prox;
             self.w.xprev.fill(0.0);
             self.w.feff.copy_from_slice(self.f);
-            factor = cholesky_inverse(self.H, self.prox, n, self.w.Jt, self.w.d, self.s.pivot_tol);
+            factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
         }
         match factor {
             Factor::Ok => {}
@@ -443,8 +558,11 @@ impl Kernel<'_> {
         }
         // Equalities first, then the warm members; dependent ones are skipped.
         for c in 0..n + m {
-            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) {
-                self.add_forced(c, 1);
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
+            {
+                self.equality_solve();
+                self.finish_duals();
+                return Status::CapacityExceeded;
             }
         }
         for k in 0..q_warm {
@@ -455,6 +573,7 @@ impl Kernel<'_> {
             let (lo, hi) = self.sides(c);
             let usable = if side > 0 { finite(lo) } else { finite(hi) };
             if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
+                // Out of capacity, a warm member is only a hint: skip it.
                 self.add_forced(c, if side > 0 { 1 } else { -1 });
             }
         }
@@ -471,7 +590,7 @@ impl Kernel<'_> {
         while self.prox > 0.0 && status == Status::Solved {
             // Proximal point: stop when x no longer moves, else recentre at x.
             let (mut dx, mut xn) = (0.0f64, 0.0f64);
-            for (a, b) in self.w.x.iter().zip(self.w.xprev.iter()) {
+            for (a, b) in self.w.x[..n].iter().zip(self.w.xprev.iter()) {
                 dx = dx.max((a - b).abs());
                 xn = xn.max(a.abs());
             }
@@ -483,7 +602,7 @@ impl Kernel<'_> {
                 break;
             }
             self.iter += 1;
-            self.w.xprev.copy_from_slice(self.w.x);
+            self.w.xprev.copy_from_slice(&self.w.x[..n]);
             for ((fe, f), x) in self.w.feff.iter_mut().zip(self.f).zip(self.w.xprev.iter()) {
                 *fe = f - self.prox * x;
             }
@@ -498,7 +617,7 @@ impl Kernel<'_> {
         }
         // Valid data can still overflow on a hopelessly conditioned problem: never report a
         // non-finite iterate as a solution.
-        if status == Status::Solved && !self.w.x.iter().all(|v| v.is_finite()) {
+        if status == Status::Solved && !self.w.x[..self.nw].iter().all(|v| v.is_finite()) {
             status = Status::NumericalError;
         }
         self.finish_duals();
@@ -508,6 +627,7 @@ impl Kernel<'_> {
     /// The main loop: add the most violated constraint until none is violated.
     fn iterate(&mut self) -> Status {
         let n = self.n;
+        let ld = self.cap;
         let mut refined = false;
         self.path = 0.0;
         self.w.rpath.fill(f64::NEG_INFINITY);
@@ -537,6 +657,10 @@ impl Kernel<'_> {
                 continue;
             };
             refined = false;
+            if p >= n && self.soft(p - n) && !self.ensure_slot(p - n) {
+                return Status::CapacityExceeded;
+            }
+            let nw = self.nw;
             let mut u_p = 0.0;
             loop {
                 if self.iter >= self.s.max_iter {
@@ -546,12 +670,13 @@ impl Kernel<'_> {
                 let dn = self.normal_in_j(p, side);
                 let q = self.q;
                 // z = J2 d2 (the primal direction), r = R^-1 d1 (the dual direction).
-                let zn: f64 = self.w.d[q..].iter().map(|v| v * v).sum();
-                self.w.z.fill(0.0);
-                for j in q..n {
+                let zn: f64 = self.w.d[q..nw].iter().map(|v| v * v).sum();
+                let z = &mut self.w.z[..nw];
+                z.fill(0.0);
+                for j in q..nw {
                     let dj = self.w.d[j];
                     if dj != 0.0 {
-                        axpy(dj, &self.w.Jt[j * n..(j + 1) * n], self.w.z);
+                        axpy(dj, &self.w.Jt[j * ld..j * ld + nw], z);
                     }
                 }
                 self.back_substitute_d();
@@ -588,8 +713,9 @@ impl Kernel<'_> {
                     return Status::NumericalError;
                 }
                 if !dependent {
-                    axpy(t, self.w.z, self.w.x);
-                    self.path += t * libm::sqrt(dot(self.w.z, self.w.z));
+                    let z = &self.w.z[..nw];
+                    axpy(t, z, &mut self.w.x[..nw]);
+                    self.path += t * libm::sqrt(dot(z, z));
                 }
                 for j in 0..q {
                     self.w.uact[j] -= t * self.w.r[j];
@@ -636,7 +762,6 @@ impl Kernel<'_> {
                 }
             }
         }
-        let x = &*self.w.x;
         for i in 0..m {
             if self.w.rstate[i] != 0 {
                 continue;
@@ -660,7 +785,7 @@ impl Kernel<'_> {
                     continue;
                 }
             }
-            let v = dot(&self.A[i * n..(i + 1) * n], x);
+            let v = self.row_value(i);
             if !v.is_finite() {
                 return Some((usize::MAX, 0));
             }
@@ -686,56 +811,68 @@ impl Kernel<'_> {
         arg
     }
 
-    /// d = J' (s c) for constraint c; returns |d|^2 = s^2 c'H^-1 c.
+    /// d = J' (s c) for constraint c (a soft row's normal is [a_i; -1 at its coordinate],
+    /// which must exist); returns |d|^2 = s^2 c'H^-1 c.
     fn normal_in_j(&mut self, c: usize, side: i8) -> f64 {
-        let n = self.n;
+        let (n, nw, ld) = (self.n, self.nw, self.cap);
         let s = f64::from(side);
+        let d = &mut self.w.d[..nw];
         if c < n {
-            for (j, dj) in self.w.d.iter_mut().enumerate() {
-                *dj = s * self.w.Jt[j * n + c];
+            for (j, dj) in d.iter_mut().enumerate() {
+                *dj = s * self.w.Jt[j * ld + c];
             }
         } else {
             let row = &self.A[(c - n) * n..(c - n + 1) * n];
-            for (j, dj) in self.w.d.iter_mut().enumerate() {
-                // Jt is lower triangular before any rotation; the dense dot is kept general.
-                *dj = s * dot(&self.w.Jt[j * n..(j + 1) * n], row);
+            let t = self.w.slot[c - n];
+            for (j, dj) in d.iter_mut().enumerate() {
+                let jr = &self.w.Jt[j * ld..j * ld + nw];
+                let mut v = dot(&jr[..n], row);
+                if t != NONE {
+                    v -= jr[t];
+                }
+                *dj = s * v;
             }
         }
-        self.w.d.iter().map(|v| v * v).sum()
+        d.iter().map(|v| v * v).sum()
     }
 
     /// r[..q] = R^-1 d[..q] (column-oriented back substitution).
     fn back_substitute_d(&mut self) {
-        let (n, q) = (self.n, self.q);
+        let (ld, q) = (self.cap, self.q);
         self.w.r[..q].copy_from_slice(&self.w.d[..q]);
         for k in (0..q).rev() {
-            let col = &self.w.R[k * n..k * n + k + 1];
+            let col = &self.w.R[k * ld..k * ld + k + 1];
             let rk = self.w.r[k] / col[k];
             self.w.r[k] = rk;
             axpy(-rk, &col[..k], &mut self.w.r[..k]);
         }
     }
 
-    /// Adds c if its normal is independent of the working set (multiplier 0).
-    fn add_forced(&mut self, c: usize, side: i8) {
-        if self.q >= self.n {
-            return;
+    /// Adds c if its normal is independent of the working set (multiplier 0), giving a soft
+    /// row its coordinate first; false if that exceeded the capacity.
+    fn add_forced(&mut self, c: usize, side: i8) -> bool {
+        if c >= self.n && self.soft(c - self.n) && !self.ensure_slot(c - self.n) {
+            return false;
+        }
+        if self.q >= self.nw {
+            return true;
         }
         let dn = self.normal_in_j(c, side);
-        let zn: f64 = self.w.d[self.q..].iter().map(|v| v * v).sum();
+        let zn: f64 = self.w.d[self.q..self.nw].iter().map(|v| v * v).sum();
         if zn > self.s.dependency_tol * dn {
             self.add_with_d(c, side, 0.0);
         }
+        true
     }
 
     /// Appends c using d = J'n_c: a Householder reflection of rows q.. of Jt maps d[q..] to
     /// (alpha, 0, ..), and R gains the column d[..=q]. Uses z as scratch.
     fn add_with_d(&mut self, c: usize, side: i8, mult: f64) {
-        let (n, q) = (self.n, self.q);
-        if q >= n {
+        let (nw, ld, q) = (self.nw, self.cap, self.q);
+        if q >= nw {
             return;
         }
-        let tail: f64 = self.w.d[q + 1..].iter().map(|v| v * v).sum();
+        let tail: f64 = self.w.d[q + 1..nw].iter().map(|v| v * v).sum();
         if tail > 0.0 {
             let x0 = self.w.d[q];
             let norm = libm::sqrt(x0 * x0 + tail);
@@ -744,21 +881,23 @@ impl Kernel<'_> {
             let v0 = x0 - alpha;
             self.w.d[q] = v0;
             let tau = 2.0 / (v0 * v0 + tail);
-            let w = &mut *self.w.z;
+            let w = &mut self.w.z[..nw];
             w.fill(0.0);
-            for (k, vk) in self.w.d[q..].iter().enumerate() {
+            for (k, vk) in self.w.d[q..nw].iter().enumerate() {
                 if *vk != 0.0 {
-                    axpy(*vk, &self.w.Jt[(q + k) * n..(q + k + 1) * n], w);
+                    let j = q + k;
+                    axpy(*vk, &self.w.Jt[j * ld..j * ld + nw], w);
                 }
             }
-            for (k, vk) in self.w.d[q..].iter().enumerate() {
+            for (k, vk) in self.w.d[q..nw].iter().enumerate() {
                 if *vk != 0.0 {
-                    axpy(-tau * vk, w, &mut self.w.Jt[(q + k) * n..(q + k + 1) * n]);
+                    let j = q + k;
+                    axpy(-tau * vk, w, &mut self.w.Jt[j * ld..j * ld + nw]);
                 }
             }
             self.w.d[q] = alpha;
         }
-        self.w.R[q * n..q * n + q + 1].copy_from_slice(&self.w.d[..q + 1]);
+        self.w.R[q * ld..q * ld + q + 1].copy_from_slice(&self.w.d[..q + 1]);
         self.w.act_id[q] = c;
         self.w.act_side[q] = side;
         self.w.uact[q] = mult;
@@ -768,7 +907,7 @@ impl Kernel<'_> {
 
     /// Removes working member k and restores the triangular R by rotations.
     fn drop_constraint(&mut self, k: usize) {
-        let (n, q) = (self.n, self.q);
+        let (nw, ld, q) = (self.nw, self.cap, self.q);
         if k >= q {
             return;
         }
@@ -780,54 +919,55 @@ impl Kernel<'_> {
             self.w.uact[j] = self.w.uact[j + 1];
             self.w
                 .R
-                .copy_within((j + 1) * n..(j + 1) * n + j + 2, j * n);
+                .copy_within((j + 1) * ld..(j + 1) * ld + j + 2, j * ld);
         }
         // Column j now has a subdiagonal entry at row j + 1.
         for j in k..q - 1 {
-            let (a, b) = (self.w.R[j * n + j], self.w.R[j * n + j + 1]);
+            let (a, b) = (self.w.R[j * ld + j], self.w.R[j * ld + j + 1]);
             if b == 0.0 {
                 continue;
             }
             let h = libm::hypot(a, b);
             let (cs, sn) = (a / h, b / h);
-            self.w.R[j * n + j] = h;
-            self.w.R[j * n + j + 1] = 0.0;
+            self.w.R[j * ld + j] = h;
+            self.w.R[j * ld + j + 1] = 0.0;
             for col in j + 1..q - 1 {
-                let (x, y) = (self.w.R[col * n + j], self.w.R[col * n + j + 1]);
-                self.w.R[col * n + j] = cs * x + sn * y;
-                self.w.R[col * n + j + 1] = cs * y - sn * x;
+                let (x, y) = (self.w.R[col * ld + j], self.w.R[col * ld + j + 1]);
+                self.w.R[col * ld + j] = cs * x + sn * y;
+                self.w.R[col * ld + j + 1] = cs * y - sn * x;
             }
-            let (r0, r1) = two_rows(self.w.Jt, n, j);
-            rotate(cs, sn, r0, r1);
+            let (r0, r1) = two_rows(self.w.Jt, ld, j);
+            rotate(cs, sn, &mut r0[..nw], &mut r1[..nw]);
         }
         self.q = q - 1;
         self.w.uact[q - 1] = 0.0;
     }
 
     /// x and the multipliers of the working set held as equalities:
-    /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f).
+    /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f) (slacks have no linear term).
     fn equality_solve(&mut self) {
-        let (n, q) = (self.n, self.q);
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         let f: &[f64] = if self.prox > 0.0 { self.w.feff } else { self.f };
         // d[..q] = R^-T b (forward substitution), d[q..] = -J2' f.
         for k in 0..q {
             let b = self.rhs(self.w.act_id[k], self.w.act_side[k]);
-            let col = &self.w.R[k * n..k * n + k + 1];
+            let col = &self.w.R[k * ld..k * ld + k + 1];
             let v = (b - dot(&col[..k], &self.w.d[..k])) / col[k];
             self.w.d[k] = v;
         }
-        for j in q..n {
-            self.w.d[j] = -dot(&self.w.Jt[j * n..(j + 1) * n], f);
+        for j in q..nw {
+            self.w.d[j] = -dot(&self.w.Jt[j * ld..j * ld + n], f);
         }
-        self.w.x.fill(0.0);
-        for j in 0..n {
+        let x = &mut self.w.x[..nw];
+        x.fill(0.0);
+        for j in 0..nw {
             let dj = self.w.d[j];
             if dj != 0.0 {
-                axpy(dj, &self.w.Jt[j * n..(j + 1) * n], self.w.x);
+                axpy(dj, &self.w.Jt[j * ld..j * ld + nw], x);
             }
         }
         for k in 0..q {
-            self.w.d[k] += dot(&self.w.Jt[k * n..(k + 1) * n], f);
+            self.w.d[k] += dot(&self.w.Jt[k * ld..k * ld + n], f);
         }
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
@@ -835,13 +975,12 @@ impl Kernel<'_> {
 
     /// [`Self::equality_solve`], adding the jump of x to the path.
     fn equality_solve_tracked(&mut self) {
-        self.w.z.copy_from_slice(self.w.x);
+        let nw = self.nw;
+        self.w.z[..nw].copy_from_slice(&self.w.x[..nw]);
         self.equality_solve();
-        let jump: f64 = self
-            .w
-            .x
+        let jump: f64 = self.w.x[..nw]
             .iter()
-            .zip(self.w.z.iter())
+            .zip(self.w.z[..nw].iter())
             .map(|(a, b)| (a - b) * (a - b))
             .sum();
         self.path += libm::sqrt(jump);
@@ -867,7 +1006,7 @@ impl Kernel<'_> {
         arg
     }
 
-    /// Multipliers in the module's sign convention: y = -s u.
+    /// Multipliers in the module's sign convention (y = -s u) and the slacks per row.
     fn finish_duals(&mut self) {
         let n = self.n;
         self.w.y.fill(0.0);
@@ -881,9 +1020,12 @@ impl Kernel<'_> {
                 self.w.y[c - n] = v;
             }
         }
+        for (sl, &t) in self.w.sl.iter_mut().zip(self.w.slot.iter()) {
+            *sl = if t == NONE { 0.0 } else { self.w.x[t] };
+        }
     }
 
-    /// 1/2 x'Hx + f'x from the lower triangle of H.
+    /// 1/2 x'Hx + f'x + sum rho_i/2 s_i^2 from the lower triangle of H.
     fn objective(&self) -> f64 {
         let n = self.n;
         let x = &*self.w.x;
@@ -891,6 +1033,9 @@ impl Kernel<'_> {
         for i in 0..n {
             let row = &self.H[i * n..i * n + i];
             v += x[i] * (dot(row, &x[..i]) + 0.5 * self.H[i * n + i] * x[i] + self.f[i]);
+        }
+        for t in n..self.nw {
+            v += 0.5 * self.rho[self.w.coord_row[t]] * x[t] * x[t];
         }
         v
     }

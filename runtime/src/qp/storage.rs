@@ -13,6 +13,9 @@ pub struct QpData<'a> {
     pub A: &'a mut [f64],
     pub l: &'a mut [f64],
     pub u: &'a mut [f64],
+    /// Penalty of each row: [`super::HARD`] (the default) for a hard row, a finite value > 0
+    /// for a soft row `l_i <= a_i'x - s_i <= u_i` whose free slack costs `rho_i/2 s_i^2`.
+    pub rho: &'a mut [f64],
 }
 
 /// Read-only view of the problem data.
@@ -25,9 +28,12 @@ pub struct QpDataRef<'a> {
     pub A: &'a [f64],
     pub l: &'a [f64],
     pub u: &'a [f64],
+    pub rho: &'a [f64],
 }
 
-/// The kernel's workspace (lengths: Jt, R n*n; x..warm_side n; Ax, rnorm, rpath, y, rstate m).
+/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W;
+/// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
+/// bstate n; Ax, rnorm, rpath, y, rstate, slot, sl m).
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
@@ -50,6 +56,9 @@ pub struct Work<'a> {
     pub(crate) rpath: &'a mut [f64],
     pub(crate) y: &'a mut [f64],
     pub(crate) rstate: &'a mut [i8],
+    pub(crate) slot: &'a mut [usize],
+    pub(crate) coord_row: &'a mut [usize],
+    pub(crate) sl: &'a mut [f64],
 }
 
 /// Read-only results kept in the workspace.
@@ -60,6 +69,7 @@ pub struct WorkRef<'a> {
     pub(crate) y: &'a [f64],
     pub(crate) act_id: &'a [usize],
     pub(crate) act_side: &'a [i8],
+    pub(crate) sl: &'a [f64],
 }
 
 mod sealed {
@@ -73,6 +83,8 @@ pub trait Storage: sealed::Sealed {
     fn n(&self) -> usize;
     /// Number of rows of A.
     fn m(&self) -> usize;
+    /// Capacity of the working dimension: n plus the soft-row slacks a solve may bring in.
+    fn w(&self) -> usize;
     /// Data and workspace, borrowed separately.
     fn parts(&mut self) -> (QpData<'_>, Work<'_>);
     /// Read-only data.
@@ -93,6 +105,7 @@ macro_rules! parts_impl {
                     A: $flat!(mut self.A),
                     l: &mut self.l[..],
                     u: &mut self.u[..],
+                    rho: &mut self.rho[..],
                 },
                 Work {
                     Jt: $flat!(mut self.Jt),
@@ -115,6 +128,9 @@ macro_rules! parts_impl {
                     rpath: &mut self.rpath[..],
                     y: &mut self.y[..],
                     rstate: &mut self.rstate[..],
+                    slot: &mut self.slot[..],
+                    coord_row: &mut self.coord_row[..],
+                    sl: &mut self.sl[..],
                 },
             )
         }
@@ -127,6 +143,7 @@ macro_rules! parts_impl {
                 A: $flat!(self.A),
                 l: &self.l[..],
                 u: &self.u[..],
+                rho: &self.rho[..],
             }
         }
         fn work(&self) -> WorkRef<'_> {
@@ -136,6 +153,7 @@ macro_rules! parts_impl {
                 y: &self.y[..],
                 act_id: &self.act_id[..],
                 act_side: &self.act_side[..],
+                sl: &self.sl[..],
             }
         }
     };
@@ -150,10 +168,12 @@ macro_rules! flat_array {
     };
 }
 
-/// Fixed-size storage for N variables and M rows: plain arrays, no heap. Large (about
-/// 8 (3 N^2 + N M + 5 M) bytes): keep it in a `Box`, a static or a long-lived struct.
+/// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
+/// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
+/// plain arrays, no heap. Large (about 8 (N^2 + 2 W^2 + N M + 8 M + 10 W) bytes): keep it in
+/// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
-pub struct ArrayStorage<const N: usize, const M: usize> {
+pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     H: [[f64; N]; N],
     f: [f64; N],
     lb: [f64; N],
@@ -161,30 +181,34 @@ pub struct ArrayStorage<const N: usize, const M: usize> {
     A: [[f64; N]; M],
     l: [f64; M],
     u: [f64; M],
-    Jt: [[f64; N]; N],
-    R: [[f64; N]; N],
-    x: [f64; N],
-    d: [f64; N],
-    z: [f64; N],
-    r: [f64; N],
-    uact: [f64; N],
+    rho: [f64; M],
+    Jt: [[f64; W]; W],
+    R: [[f64; W]; W],
+    x: [f64; W],
+    d: [f64; W],
+    z: [f64; W],
+    r: [f64; W],
+    uact: [f64; W],
     zb: [f64; N],
     feff: [f64; N],
     xprev: [f64; N],
-    act_id: [usize; N],
-    act_side: [i8; N],
-    warm_id: [usize; N],
-    warm_side: [i8; N],
+    act_id: [usize; W],
+    act_side: [i8; W],
+    warm_id: [usize; W],
+    warm_side: [i8; W],
     bstate: [i8; N],
     Ax: [f64; M],
     rnorm: [f64; M],
     rpath: [f64; M],
     y: [f64; M],
     rstate: [i8; M],
+    slot: [usize; M],
+    coord_row: [usize; W],
+    sl: [f64; M],
 }
 
-impl<const N: usize, const M: usize> ArrayStorage<N, M> {
-    /// Zero data with all bounds infinite.
+impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
+    /// Zero data with all bounds infinite and all rows hard.
     pub const fn new() -> Self {
         ArrayStorage {
             H: [[0.0; N]; N],
@@ -194,44 +218,51 @@ impl<const N: usize, const M: usize> ArrayStorage<N, M> {
             A: [[0.0; N]; M],
             l: [f64::NEG_INFINITY; M],
             u: [f64::INFINITY; M],
-            Jt: [[0.0; N]; N],
-            R: [[0.0; N]; N],
-            x: [0.0; N],
-            d: [0.0; N],
-            z: [0.0; N],
-            r: [0.0; N],
-            uact: [0.0; N],
+            rho: [super::HARD; M],
+            Jt: [[0.0; W]; W],
+            R: [[0.0; W]; W],
+            x: [0.0; W],
+            d: [0.0; W],
+            z: [0.0; W],
+            r: [0.0; W],
+            uact: [0.0; W],
             zb: [0.0; N],
             feff: [0.0; N],
             xprev: [0.0; N],
-            act_id: [0; N],
-            act_side: [0; N],
-            warm_id: [0; N],
-            warm_side: [0; N],
+            act_id: [0; W],
+            act_side: [0; W],
+            warm_id: [0; W],
+            warm_side: [0; W],
             bstate: [0; N],
             Ax: [0.0; M],
             rnorm: [0.0; M],
             rpath: [0.0; M],
             y: [0.0; M],
             rstate: [0; M],
+            slot: [usize::MAX; M],
+            coord_row: [0; W],
+            sl: [0.0; M],
         }
     }
 }
 
-impl<const N: usize, const M: usize> Default for ArrayStorage<N, M> {
+impl<const N: usize, const M: usize, const W: usize> Default for ArrayStorage<N, M, W> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<const N: usize, const M: usize> sealed::Sealed for ArrayStorage<N, M> {}
+impl<const N: usize, const M: usize, const W: usize> sealed::Sealed for ArrayStorage<N, M, W> {}
 
-impl<const N: usize, const M: usize> Storage for ArrayStorage<N, M> {
+impl<const N: usize, const M: usize, const W: usize> Storage for ArrayStorage<N, M, W> {
     fn n(&self) -> usize {
         N
     }
     fn m(&self) -> usize {
         M
+    }
+    fn w(&self) -> usize {
+        W
     }
     parts_impl!(flat_array);
 }
@@ -253,11 +284,13 @@ mod vec_storage {
         };
     }
 
-    /// Run-time-size storage, allocated once by [`VecStorage::new`].
+    /// Run-time-size storage, allocated once by [`VecStorage::new`] or
+    /// [`VecStorage::with_capacity`].
     #[derive(Debug, Clone)]
     pub struct VecStorage {
         n: usize,
         m: usize,
+        w: usize,
         H: Vec<f64>,
         f: Vec<f64>,
         lb: Vec<f64>,
@@ -265,6 +298,7 @@ mod vec_storage {
         A: Vec<f64>,
         l: Vec<f64>,
         u: Vec<f64>,
+        rho: Vec<f64>,
         Jt: Vec<f64>,
         R: Vec<f64>,
         x: Vec<f64>,
@@ -285,14 +319,25 @@ mod vec_storage {
         rpath: Vec<f64>,
         y: Vec<f64>,
         rstate: Vec<i8>,
+        slot: Vec<usize>,
+        coord_row: Vec<usize>,
+        sl: Vec<f64>,
     }
 
     impl VecStorage {
-        /// Zero data with all bounds infinite for n variables and m rows.
+        /// Zero data with all bounds infinite and all rows hard, for n variables and m rows
+        /// (working dimension capacity n: enough for hard rows only).
         pub fn new(n: usize, m: usize) -> Self {
+            Self::with_capacity(n, m, n)
+        }
+
+        /// As [`VecStorage::new`] with working dimension capacity w (n plus the soft-row
+        /// slacks one solve may bring in; `QpSolver::new` rejects w < n).
+        pub fn with_capacity(n: usize, m: usize, w: usize) -> Self {
             VecStorage {
                 n,
                 m,
+                w,
                 H: vec![0.0; n * n],
                 f: vec![0.0; n],
                 lb: vec![f64::NEG_INFINITY; n],
@@ -300,26 +345,30 @@ mod vec_storage {
                 A: vec![0.0; m * n],
                 l: vec![f64::NEG_INFINITY; m],
                 u: vec![f64::INFINITY; m],
-                Jt: vec![0.0; n * n],
-                R: vec![0.0; n * n],
-                x: vec![0.0; n],
-                d: vec![0.0; n],
-                z: vec![0.0; n],
-                r: vec![0.0; n],
-                uact: vec![0.0; n],
+                rho: vec![crate::qp::HARD; m],
+                Jt: vec![0.0; w * w],
+                R: vec![0.0; w * w],
+                x: vec![0.0; w],
+                d: vec![0.0; w],
+                z: vec![0.0; w],
+                r: vec![0.0; w],
+                uact: vec![0.0; w],
                 zb: vec![0.0; n],
                 feff: vec![0.0; n],
                 xprev: vec![0.0; n],
-                act_id: vec![0; n],
-                act_side: vec![0; n],
-                warm_id: vec![0; n],
-                warm_side: vec![0; n],
+                act_id: vec![0; w],
+                act_side: vec![0; w],
+                warm_id: vec![0; w],
+                warm_side: vec![0; w],
                 bstate: vec![0; n],
                 Ax: vec![0.0; m],
                 rnorm: vec![0.0; m],
                 rpath: vec![0.0; m],
                 y: vec![0.0; m],
                 rstate: vec![0; m],
+                slot: vec![usize::MAX; m],
+                coord_row: vec![0; w],
+                sl: vec![0.0; m],
             }
         }
     }
@@ -332,6 +381,9 @@ mod vec_storage {
         }
         fn m(&self) -> usize {
             self.m
+        }
+        fn w(&self) -> usize {
+            self.w
         }
         parts_impl!(flat_vec);
     }

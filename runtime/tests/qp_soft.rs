@@ -1,0 +1,444 @@
+//! Soft rows handled natively (lazy slack coordinates) against the explicit-slack
+//! formulation, solved by clarabel and by the same kernel with the slacks as variables.
+#![allow(non_snake_case)]
+mod qp_common;
+
+use mpc_runtime::qp::{
+    ArrayStorage, HARD, InputError, QpSolver, Settings, SetupError, Status, VecStorage,
+};
+use qp_common::*;
+use rand::RngExt;
+
+/// A problem with row penalties (HARD or finite).
+#[derive(Debug, Clone)]
+struct Soft {
+    p: Problem,
+    rho: Vec<f64>,
+}
+
+impl Soft {
+    fn soft_rows(&self) -> Vec<usize> {
+        (0..self.p.m).filter(|&i| self.rho[i].is_finite()).collect()
+    }
+
+    /// The same problem with one explicit slack variable per soft row (appended after x):
+    /// H gains diag(rho), soft row i reads l_i <= a_i'x - s_k <= u_i.
+    fn explicit(&self) -> Problem {
+        let (n, m) = (self.p.n, self.p.m);
+        let soft = self.soft_rows();
+        let na = n + soft.len();
+        let mut H = vec![0.0; na * na];
+        for i in 0..n {
+            H[i * na..i * na + n].copy_from_slice(&self.p.H[i * n..(i + 1) * n]);
+        }
+        for (k, &i) in soft.iter().enumerate() {
+            H[(n + k) * na + n + k] = self.rho[i];
+        }
+        let mut f = self.p.f.clone();
+        f.resize(na, 0.0);
+        let mut lb = self.p.lb.clone();
+        lb.resize(na, f64::NEG_INFINITY);
+        let mut ub = self.p.ub.clone();
+        ub.resize(na, f64::INFINITY);
+        let mut A = vec![0.0; m * na];
+        for i in 0..m {
+            A[i * na..i * na + n].copy_from_slice(&self.p.A[i * n..(i + 1) * n]);
+            if let Some(k) = soft.iter().position(|&r| r == i) {
+                A[i * na + n + k] = -1.0;
+            }
+        }
+        Problem {
+            n: na,
+            m,
+            H,
+            f,
+            lb,
+            ub,
+            A,
+            l: self.p.l.clone(),
+            u: self.p.u.clone(),
+        }
+    }
+
+    /// The native kernel with working capacity `w`.
+    fn native(&self, w: usize) -> QpSolver<VecStorage> {
+        let p = &self.p;
+        let mut s =
+            QpSolver::new(VecStorage::with_capacity(p.n, p.m, w), Settings::default()).unwrap();
+        s.load_soft(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u, &self.rho)
+            .unwrap();
+        s
+    }
+}
+
+/// A random feasible problem, then a random subset of rows made soft (penalties 0.1..100)
+/// and `conflicts` soft rows added that contradict a hard row (violated at any feasible x).
+fn random_soft(rng: &mut Rng, n: usize, m: usize, conflicts: usize) -> Soft {
+    let shape = Shape {
+        bounds: true,
+        equalities: (m / 6).min(n / 2),
+        ..Shape::default()
+    };
+    let mut p = random_problem(rng, n, m, shape);
+    let mut rho: Vec<f64> = (0..p.m)
+        .map(|_| {
+            if rng.random_bool(0.4) {
+                10f64.powf(uniform(rng, -1.0, 2.0))
+            } else {
+                HARD
+            }
+        })
+        .collect();
+    for _ in 0..conflicts.min(p.m) {
+        let i = rng.random_range(0..p.m);
+        let a = p.row(i);
+        let (lo, hi) = (p.l[i], p.u[i]);
+        if hi.abs() < 1e20 {
+            p.push_row(&a, hi + uniform(rng, 0.5, 2.0), f64::INFINITY);
+        } else {
+            p.push_row(&a, f64::NEG_INFINITY, lo - uniform(rng, 0.5, 2.0));
+        }
+        rho.push(10f64.powf(uniform(rng, -1.0, 2.0)));
+    }
+    Soft { p, rho }
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * (1.0 + b.abs())
+}
+
+/// Native vs explicit (kernel and clarabel): x, slacks, objective, augmented KKT and
+/// y_i = rho_i s_i. Returns (iterations native, iterations explicit) when solved.
+fn check(sp: &Soft, label: &str) -> Option<(usize, usize)> {
+    let (n, m) = (sp.p.n, sp.p.m);
+    let soft = sp.soft_rows();
+    let mut nat = sp.native(n + soft.len());
+    let st = nat.solve();
+    let ex = sp.explicit();
+    let mut exk = kernel(&ex, Settings::default());
+    let st_ex = exk.solve();
+    let (rst, xr, objr) = clarabel(&ex);
+    match st {
+        Status::Solved => {}
+        Status::PrimalInfeasible { .. } => {
+            assert!(
+                matches!(st_ex, Status::PrimalInfeasible { .. }),
+                "{label}: native infeasible, explicit {st_ex:?}"
+            );
+            assert_eq!(rst, RefStatus::Infeasible, "{label}: clarabel {rst:?}");
+            return None;
+        }
+        other => panic!("{label}: native status {other:?}"),
+    }
+    assert_eq!(st_ex, Status::Solved, "{label}: explicit kernel");
+    assert_eq!(rst, RefStatus::Solved, "{label}: clarabel");
+    let (x, sl) = (nat.x(), nat.slacks());
+    assert_eq!((x.len(), sl.len()), (n, m));
+    let mut xa = x.to_vec();
+    for (i, &s) in sl.iter().enumerate() {
+        if soft.contains(&i) {
+            xa.push(s);
+        } else {
+            assert_eq!(s, 0.0, "{label}: hard row {i} has a slack");
+        }
+    }
+    for (j, v) in xa.iter().enumerate() {
+        assert!(
+            close(*v, exk.x()[j], 1e-6),
+            "{label}: x[{j}] {v} vs explicit kernel {}",
+            exk.x()[j]
+        );
+        assert!(
+            close(*v, xr[j], 1e-6),
+            "{label}: x[{j}] {v} vs clarabel {}",
+            xr[j]
+        );
+    }
+    let obj = nat.objective();
+    assert!(
+        close(obj, objr, 1e-8),
+        "{label}: objective {obj} vs clarabel {objr}"
+    );
+    assert!(close(obj, exk.objective(), 1e-8));
+    assert!(close(obj, ex.objective(&xa), 1e-10));
+    let mut z = nat.bound_duals().to_vec();
+    z.resize(ex.n, 0.0);
+    let kkt = kkt_residual(&ex, &xa, nat.row_duals(), &z);
+    assert!(kkt < 1e-9, "{label}: augmented KKT residual {kkt:e}");
+    for &i in &soft {
+        let (y, ys) = (nat.row_duals()[i], sp.rho[i] * sl[i]);
+        assert!(
+            (y - ys).abs() <= 1e-9 * (1.0 + ys.abs()),
+            "{label}: row {i} dual {y} vs rho s {ys}"
+        );
+    }
+    Some((nat.iterations(), exk.iterations()))
+}
+
+#[test]
+fn random_mixed_problems_match_explicit_slacks() {
+    let mut rng = rng(7);
+    let (mut solved, mut violated) = (0, 0);
+    let (mut it_nat, mut it_ex) = (0, 0);
+    for &(n, reps) in &[
+        (2usize, 12usize),
+        (3, 12),
+        (5, 10),
+        (8, 8),
+        (13, 6),
+        (21, 4),
+        (34, 3),
+        (55, 2),
+        (80, 1),
+    ] {
+        for r in 0..reps {
+            let m = rng.random_range(n / 2..=2 * n);
+            let conflicts = rng.random_range(0..=(n / 3).max(1));
+            let sp = random_soft(&mut rng, n, m, conflicts);
+            if let Some((a, b)) = check(&sp, &format!("n {n} rep {r}")) {
+                solved += 1;
+                it_nat += a;
+                it_ex += b;
+                let mut nat = sp.native(n + sp.p.m);
+                nat.solve();
+                if nat.slacks().iter().any(|s| s.abs() > 0.1) {
+                    violated += 1;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "soft: {solved} solved ({violated} with a slack > 0.1), iterations native {it_nat} \
+         explicit {it_ex}"
+    );
+    assert!(solved >= 50, "only {solved} solved");
+    assert!(violated >= 30);
+}
+
+/// Rows contradicting each other: infeasible when hard, solvable (with large slacks) when
+/// the contradicting ones are soft.
+#[test]
+fn hard_infeasible_becomes_solvable_when_soft() {
+    let mut rng = rng(11);
+    for n in [2usize, 6, 15, 40] {
+        let base = random_soft(&mut rng, n, n, 0);
+        let mut p = base.p.clone();
+        let mut rho = vec![HARD; p.m];
+        for i in 0..(n / 2).max(1) {
+            let a = p.row(i);
+            let v = if p.u[i].abs() < 1e20 { p.u[i] } else { p.l[i] };
+            let l = if v.abs() < 1e20 { v + 3.0 } else { 3.0 };
+            p.push_row(&a, l, l);
+            rho.push(2.0);
+            let b: Vec<f64> = a.iter().map(|v| -v).collect();
+            p.push_row(&b, l, f64::INFINITY);
+            rho.push(5.0);
+        }
+        let mut hard = kernel(&p, Settings::default());
+        let hard_st = hard.solve();
+        let first_conflict = n;
+        let sp = Soft { p, rho };
+        // The first added row is an equality a_0'x = u_0 + 3 with row 0 hard: the hard
+        // problem is infeasible unless row 0 is infinite on both sides (it is not).
+        assert!(
+            matches!(hard_st, Status::PrimalInfeasible { .. }),
+            "n {n}: hard {hard_st:?}"
+        );
+        check(&sp, &format!("conflict n {n}")).expect("soft version solved");
+        let mut nat = sp.native(sp.p.n + sp.p.m);
+        assert_eq!(nat.solve(), Status::Solved);
+        assert!(
+            nat.slacks()[first_conflict].abs() > 0.1,
+            "n {n}: slack too small"
+        );
+    }
+}
+
+/// min 1/2 x^2 - 2x s.t. x <= 0 soft with penalty rho: x = s = 2 / (1 + rho), y = rho s
+/// (the DAQP view: the active-set matrix a H^-1 a' + 1/rho = 1 + 1/rho).
+#[test]
+fn one_dimensional_soft_row_by_hand() {
+    for rho in [0.01, 1.0, 3.0, 1e6] {
+        let mut qp = QpSolver::new(ArrayStorage::<1, 1, 2>::new(), Settings::default()).unwrap();
+        let d = qp.data_mut();
+        d.H[0] = 1.0;
+        d.f[0] = -2.0;
+        d.A[0] = 1.0;
+        d.u[0] = 0.0;
+        d.rho[0] = rho;
+        assert_eq!(qp.solve(), Status::Solved);
+        let x = 2.0 / (1.0 + rho);
+        assert!((qp.x()[0] - x).abs() < 1e-12 * (1.0 + x));
+        assert!((qp.slacks()[0] - x).abs() < 1e-12 * (1.0 + x));
+        let y = rho * x;
+        assert!((qp.row_duals()[0] - y).abs() < 1e-10 * (1.0 + y));
+        // DAQP: y = (a'x_unc - u) / (a H^-1 a' + 1/rho) with x_unc = 2.
+        assert!((qp.row_duals()[0] - 2.0 / (1.0 + 1.0 / rho)).abs() < 1e-10 * (1.0 + y));
+        let obj = 0.5 * x * x - 2.0 * x + 0.5 * rho * x * x;
+        assert!((qp.objective() - obj).abs() < 1e-12);
+    }
+}
+
+/// A soft row with a zero normal: its slack alone satisfies it, s = -clamp(0, l, u).
+#[test]
+fn zero_soft_row_is_met_by_its_slack() {
+    let mut qp = QpSolver::new(VecStorage::with_capacity(2, 2, 4), Settings::default()).unwrap();
+    qp.load_soft(
+        &[1.0, 0.0, 0.0, 1.0],
+        &[-1.0, 0.0],
+        &[-1e20; 2],
+        &[1e20; 2],
+        &[0.0, 0.0, 0.0, 0.0],
+        &[1.5, f64::NEG_INFINITY],
+        &[f64::INFINITY, -0.5],
+        &[4.0, 2.0],
+    )
+    .unwrap();
+    assert_eq!(qp.solve(), Status::Solved);
+    assert!((qp.x()[0] - 1.0).abs() < 1e-12 && qp.x()[1].abs() < 1e-12);
+    assert!((qp.slacks()[0] + 1.5).abs() < 1e-12, "{:?}", qp.slacks());
+    assert!((qp.slacks()[1] - 0.5).abs() < 1e-12, "{:?}", qp.slacks());
+    assert!((qp.objective() - (-0.5 + 2.0 * 2.25 + 0.25)).abs() < 1e-12);
+    assert!((qp.row_duals()[0] + 6.0).abs() < 1e-10 && (qp.row_duals()[1] - 1.0).abs() < 1e-10);
+}
+
+#[test]
+fn capacity_is_checked_and_exceeding_it_is_a_status() {
+    let err = QpSolver::new(ArrayStorage::<3, 1, 2>::new(), Settings::default()).unwrap_err();
+    assert_eq!(
+        err,
+        SetupError::Capacity {
+            capacity: 2,
+            variables: 3
+        }
+    );
+    assert!(QpSolver::new(VecStorage::with_capacity(3, 1, 2), Settings::default()).is_err());
+    // x0 >= 1, x1 >= 1, x0 + x1 <= -1, all soft: all three are violated at the optimum and
+    // need three slack coordinates.
+    let data = |qp: &mut QpSolver<VecStorage>| {
+        qp.load_soft(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[0.0, 0.0],
+            &[-1e20; 2],
+            &[1e20; 2],
+            &[1.0, 0.0, 0.0, 1.0, -1.0, -1.0],
+            &[1.0, 1.0, 1.0],
+            &[1e20; 3],
+            &[1.0, 2.0, 3.0],
+        )
+        .unwrap()
+    };
+    for w in 2..5 {
+        let mut qp =
+            QpSolver::new(VecStorage::with_capacity(2, 3, w), Settings::default()).unwrap();
+        data(&mut qp);
+        let st = qp.solve();
+        assert_eq!(st, Status::CapacityExceeded, "w {w}");
+        assert_eq!(st.as_str(), "numerical_error");
+        assert!(qp.x().iter().all(|v| v.is_finite()));
+    }
+    let mut qp = QpSolver::new(VecStorage::with_capacity(2, 3, 5), Settings::default()).unwrap();
+    data(&mut qp);
+    assert_eq!(qp.solve(), Status::Solved);
+    // Stationarity of the augmented problem: x_j = -(sum of row duals on x_j).
+    let (x, y) = (qp.x(), qp.row_duals());
+    assert!((x[0] + y[0] - y[2]).abs() < 1e-10 && (x[1] + y[1] - y[2]).abs() < 1e-10);
+    for i in 0..3 {
+        assert!(y[i] < 0.0, "row {i} pushes on its lower side");
+        assert!((y[i] - [1.0, 2.0, 3.0][i] * qp.slacks()[i]).abs() < 1e-10);
+    }
+}
+
+#[test]
+fn bad_penalties_are_input_errors() {
+    for bad in [f64::NAN, 0.0, -1.0, f64::NEG_INFINITY] {
+        let mut qp =
+            QpSolver::new(VecStorage::with_capacity(2, 2, 4), Settings::default()).unwrap();
+        let d = qp.data_mut();
+        d.H.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+        d.A.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+        d.u.fill(1.0);
+        d.rho[0] = 1.0;
+        d.rho[1] = bad;
+        assert_eq!(
+            qp.solve(),
+            Status::InvalidInput(InputError::InvalidPenalty(1)),
+            "rho {bad}"
+        );
+        assert!(qp.objective().is_nan());
+    }
+    let mut qp = QpSolver::new(VecStorage::new(1, 1), Settings::default()).unwrap();
+    let err = qp
+        .load_soft(&[1.0], &[0.0], &[0.0], &[1.0], &[1.0], &[0.0], &[1.0], &[])
+        .unwrap_err();
+    assert!(matches!(err, SetupError::Length { name: "rho", .. }));
+}
+
+/// Warm starts with soft rows in the working set reach the cold solution; the fixed-size
+/// storage gives the same numbers as the run-time-size one.
+#[test]
+fn warm_starts_with_soft_rows_match_cold() {
+    let mut rng = rng(23);
+    const N: usize = 10;
+    const M: usize = 16;
+    let mut fixed = Box::new(
+        QpSolver::new(
+            ArrayStorage::<N, M, { 2 * N + M }>::new(),
+            Settings::default(),
+        )
+        .unwrap(),
+    );
+    let mut warm_used = 0;
+    let (mut it_warm, mut it_cold) = (0, 0);
+    for tick in 0..30 {
+        let mut sp = random_soft(&mut rng, N, M - 3, 3);
+        sp.rho[0] = 1.0;
+        let p = &sp.p;
+        let mut cold = sp.native(2 * N + M);
+        assert_eq!(cold.solve(), Status::Solved, "tick {tick}");
+        let d = fixed.data_mut();
+        d.H.copy_from_slice(&p.H);
+        d.f.copy_from_slice(&p.f);
+        d.lb.copy_from_slice(&p.lb);
+        d.ub.copy_from_slice(&p.ub);
+        d.A.copy_from_slice(&p.A);
+        d.l.copy_from_slice(&p.l);
+        d.u.copy_from_slice(&p.u);
+        d.rho.copy_from_slice(&sp.rho);
+        assert_eq!(fixed.solve_warm(), Status::Solved, "tick {tick}");
+        for (a, b) in fixed.x().iter().zip(cold.x()) {
+            assert!(close(*a, *b, 1e-8), "tick {tick}: warm {a} cold {b}");
+        }
+        for (a, b) in fixed.slacks().iter().zip(cold.slacks()) {
+            assert!(close(*a, *b, 1e-8), "tick {tick}: slack warm {a} cold {b}");
+        }
+        // Perturb f slightly: the warm start from the soft working set needs few steps.
+        let before: Vec<_> = fixed.working_set().collect();
+        warm_used += before
+            .iter()
+            .filter(|a| matches!(a.constraint, mpc_runtime::qp::Constraint::Row(i) if sp.rho[i].is_finite()))
+            .count();
+        let d = fixed.data_mut();
+        d.f[0] += 1e-3;
+        assert_eq!(fixed.solve_warm(), Status::Solved);
+        let mut again = sp.native(2 * N + M);
+        again.data_mut().f[0] += 1e-3;
+        assert_eq!(again.solve(), Status::Solved);
+        for (a, b) in fixed.x().iter().zip(again.x()) {
+            assert!(
+                close(*a, *b, 1e-8),
+                "tick {tick}: perturbed warm {a} cold {b}"
+            );
+        }
+        it_warm += fixed.iterations();
+        it_cold += again.iterations();
+    }
+    assert!(
+        warm_used > 20,
+        "soft rows rarely in the working set: {warm_used}"
+    );
+    assert!(
+        it_warm < it_cold,
+        "warm {it_warm} vs cold {it_cold} iterations"
+    );
+}
