@@ -57,7 +57,8 @@ mod tests {
             1.0 / 3.0,
             f64::MAX,
         ] {
-            let text = f64_lit(v).to_string();
+            // A negative literal is the tokens `- x`.
+            let text = f64_lit(v).to_string().replace(' ', "");
             let back: f64 = text.parse().expect("float literal");
             assert_eq!(back.to_bits(), v.to_bits(), "{v} printed as {text}");
         }
