@@ -1,0 +1,92 @@
+//! Sec. VII.B of the paper: load shift onto the left foot and lift of the right foot under
+//! the instantaneous QP and the MPC force distribution. Writes fig2.svg, fig3.svg and
+//! fig2.csv into `--out` and prints the figures of merit as `name value` lines.
+
+use clap::Parser;
+use mpc_examples::figures;
+use mpc_examples::scenario::{Distribution, Log, ScenarioOptions, run_scenario};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+struct Args {
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Simulated time per run, s.
+    #[arg(long, default_value_t = 3.0)]
+    duration: f64,
+    /// Left hip and knee angle of the initial stance (the right leg mirrors it), rad.
+    #[arg(long, num_args = 2, default_values_t = [0.15, -0.6], allow_negative_numbers = true)]
+    left_leg: Vec<f64>,
+    /// CoM goal x at the end of the shift, relative to the left sole frame, m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    com_over_left: f64,
+    /// End of the CoM shift (it starts at 0.1 s), s.
+    #[arg(long, default_value_t = 0.9)]
+    shift_end: f64,
+}
+
+fn print_run(name: &str, log: &Log) {
+    let release = log.release;
+    println!(
+        "{name}.right_normal_force_step_N {:.3}",
+        log.normal_force_step(1).0
+    );
+    println!(
+        "{name}.right_normal_force_step_at_s {:.3}",
+        log.normal_force_step(1).1
+    );
+    println!(
+        "{name}.right_normal_force_at_release_N {:.3}",
+        log.desired_normal_force(1, release).unwrap_or(f64::NAN)
+    );
+    println!("{name}.limit_violations {}", log.limit_violations());
+    println!("{name}.fallbacks {}", log.fallbacks());
+    println!(
+        "{name}.torque_tracking_rms_Nm {:.4}",
+        log.torque_tracking_rms()
+    );
+    println!("{name}.tick_us_median {:.1}", log.tick_quantile(0.5) * 1e6);
+    println!("{name}.tick_us_p99 {:.1}", log.tick_quantile(0.99) * 1e6);
+    println!("{name}.simulated_s {:.3}", log.duration());
+}
+
+fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(&args.out)?;
+    let opts = ScenarioOptions {
+        duration: args.duration,
+        left_leg: [args.left_leg[0], args.left_leg[1]],
+        com_over_left: args.com_over_left,
+        shift: (0.1, args.shift_end),
+        ..ScenarioOptions::default()
+    };
+    let qp = run_scenario(Distribution::Instantaneous, opts.clone())?;
+    let mpc = run_scenario(Distribution::Predictive, opts)?;
+    figures::fig2(&args.out.join("fig2.svg"), &qp, &mpc)?;
+    figures::fig3(&args.out.join("fig3.svg"), &mpc)?;
+    figures::csv(&args.out.join("fig2.csv"), &qp, &mpc)?;
+    println!("robot.weight_N {:.3}", qp.weight);
+    print_run("qp", &qp);
+    print_run("mpc", &mpc);
+    for (n, l) in [("qp", &qp), ("mpc", &mpc)] {
+        if let Some(e) = &l.plant_error {
+            eprintln!("{n}: plant error: {e}");
+        }
+    }
+    let fell = qp.fell || mpc.fell;
+    println!("fell {fell}");
+    Ok(!fell)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(2),
+        Err(e) => {
+            eprintln!("fig2: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

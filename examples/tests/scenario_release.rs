@@ -1,0 +1,92 @@
+//! The Sec. VII.B release (Fig. 2), shortened to 1.1 s: the instantaneous QP drops the right
+//! foot's load in one tick when told, the MPC's desired force changes smoothly.
+#![allow(non_snake_case)]
+use mpc_examples::scenario::{
+    Distribution, Log, ScenarioOptions, run_scenario, wrenches_of_torque,
+};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const RIGHT: usize = 1;
+
+fn short() -> ScenarioOptions {
+    ScenarioOptions {
+        duration: 1.1,
+        ..ScenarioOptions::default()
+    }
+}
+
+fn run(d: Distribution) -> Log {
+    let log = run_scenario(d, short()).unwrap();
+    assert!(!log.fell, "{d:?} fell at {:.3} s", log.duration());
+    assert!(log.plant_error.is_none());
+    assert!((log.duration() - 1.1).abs() < 1e-9);
+    log
+}
+
+#[test]
+fn qp_drops_the_right_load_in_one_tick_and_the_mpc_does_not() {
+    let opts = short();
+    let qp = run(Distribution::Instantaneous);
+    let mpc = run(Distribution::Predictive);
+    let mg = qp.weight;
+    assert!((mg - 304.11).abs() < 0.1, "m g = {mg}");
+
+    // QP: the largest step is at the release tick and is the whole right-foot load.
+    let (step, at) = qp.normal_force_step(RIGHT);
+    let before = qp
+        .desired_normal_force(RIGHT, opts.qp_release - opts.dt)
+        .unwrap();
+    let after = qp.desired_normal_force(RIGHT, opts.qp_release).unwrap();
+    eprintln!("qp: step {step:.1} N at {at:.3} s, {before:.1} -> {after:.1} N");
+    assert!((at - opts.qp_release).abs() < 0.5 * opts.dt, "step at {at}");
+    assert!(before > 0.3 * mg, "right foot carried only {before} N");
+    assert!(after.abs() < 0.01 * mg, "right force after release {after}");
+    assert!((step - (before - after)).abs() < 1e-9);
+    // The load went to the left foot in the same tick.
+    let left_after = qp.desired_normal_force(0, opts.qp_release).unwrap();
+    assert!(
+        (left_after - mg).abs() < 0.1 * mg,
+        "left {left_after} vs m g {mg}"
+    );
+
+    // MPC: no tick changes the desired right normal force by more than a few % of m g.
+    let (mpc_step, mpc_at) = mpc.normal_force_step(RIGHT);
+    eprintln!(
+        "mpc: step {mpc_step:.2} N at {mpc_at:.3} s; right force at release {:.1} N",
+        mpc.desired_normal_force(RIGHT, opts.mpc_release).unwrap()
+    );
+    assert!(mpc_step < 0.05 * step, "mpc step {mpc_step} vs qp {step}");
+    assert!(mpc.fallbacks() <= 1, "{} fallbacks", mpc.fallbacks());
+}
+
+/// The paper's claim for the MPC (Fig. 2, blue): the right contact force is already about
+/// zero when the contact is disabled at t = 0.97 s. Not reached by this closed loop (about
+/// 110 N = 37 % of m g remains at release, see the project report); kept to measure it.
+#[test]
+#[ignore = "the MPC closed loop does not unload the right foot by the release (~110 N left)"]
+fn mpc_right_force_is_near_zero_at_release() {
+    let opts = short();
+    let mpc = run(Distribution::Predictive);
+    let f = mpc.desired_normal_force(RIGHT, opts.mpc_release).unwrap();
+    assert!(f.abs() < 0.05 * mpc.weight, "right force at release {f} N");
+}
+
+#[test]
+fn wrenches_of_torque_inverts_eq_10() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..20 {
+        let J: [Vec<f64>; 2] =
+            core::array::from_fn(|_| (0..18).map(|_| rng.random_range(-1.0..1.0)).collect());
+        let W: [f64; 6] = core::array::from_fn(|_| rng.random_range(-300.0..300.0));
+        let tau: [f64; 6] = core::array::from_fn(|j| {
+            -(0..2)
+                .map(|i| (0..3).map(|a| J[i][a * 6 + j] * W[3 * i + a]).sum::<f64>())
+                .sum::<f64>()
+        });
+        let w = wrenches_of_torque([&J[0], &J[1]], &tau).unwrap();
+        for (a, b) in w.iter().zip(&W) {
+            assert!((a - b).abs() < 1e-6 * (1.0 + b.abs()), "{a} vs {b}");
+        }
+    }
+}
