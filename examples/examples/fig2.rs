@@ -25,6 +25,9 @@ struct Args {
     /// End of the CoM shift (it starts at 0.1 s), s.
     #[arg(long, default_value_t = 0.9)]
     shift_end: f64,
+    /// Rise of the right foot goal after the release, m.
+    #[arg(long, default_value_t = 0.03)]
+    lift_height: f64,
 }
 
 fn print_run(name: &str, log: &Log) {
@@ -59,6 +62,7 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
         left_leg: [args.left_leg[0], args.left_leg[1]],
         com_over_left: args.com_over_left,
         shift: (0.1, args.shift_end),
+        lift_height: args.lift_height,
         ..ScenarioOptions::default()
     };
     let qp = run_scenario(Distribution::Instantaneous, opts.clone())?;

@@ -184,6 +184,11 @@ fn columns() -> Vec<String> {
             }
         }
     }
+    for kind in ["base_task", "base_desired", "base_plan1"] {
+        for a in ["x", "z", "pitch"] {
+            c.push(format!("{kind}.{a}"));
+        }
+    }
     for sig in ["tau_d", "tau_d_next", "tau", "tau_m", "theta_dot"] {
         for leg in LEG {
             for j in JOINT {
@@ -222,6 +227,9 @@ fn values(s: &Sample, out: &mut Vec<f64>) {
     out.extend_from_slice(&s.w_plan1);
     out.extend_from_slice(&s.w_plan_end);
     out.extend_from_slice(&s.w_true);
+    for v in [&s.base_task, &s.base_d, &s.base_plan1] {
+        out.extend_from_slice(v);
+    }
     for v in [&s.tau_d, &s.tau_d_next, &s.tau, &s.tau_m, &s.theta_dot] {
         out.extend_from_slice(&v[..NJ]);
     }

@@ -425,8 +425,25 @@ fn simulate<P: PredictiveSolver>(
             }
             _ => cmd.tau_d,
         };
+        // Base wrench sum_i J_C,i,u^T W_C,i (CoM coordinates) of a wrench set.
+        let produced = |w: &[f64; 6]| -> [f64; 3] {
+            core::array::from_fn(|r| {
+                (0..NC)
+                    .map(|i| {
+                        (0..3)
+                            .map(|a| kin[i].J_u[a * 3 + r] * w[3 * i + a])
+                            .sum::<f64>()
+                    })
+                    .sum()
+            })
+        };
+        let base_task: [f64; 3] = core::array::from_fn(|r| ctrl.task_wrench()[r]);
+        let (base_d, base_plan1) = (produced(&w_d), produced(&w_plan1));
         let com = ctrl.robot_state().com();
         let sample = Sample {
+            base_task,
+            base_d,
+            base_plan1,
             tau_d_next,
             w_plan1,
             w_plan_end,

@@ -13,6 +13,11 @@ pub struct Sample {
     /// stage N (one horizon interval and the whole horizon ahead).
     pub w_plan1: [f64; 6],
     pub w_plan_end: [f64; 6],
+    /// Base rows of W_T (eq. 8, CoM coordinates x_c, z_c, pitch) and the base wrench
+    /// sum_i J_C,i,u^T W_C,i produced by `w_d` and by `w_plan1`.
+    pub base_task: [f64; 3],
+    pub base_d: [f64; 3],
+    pub base_plan1: [f64; 3],
     /// True ground wrenches of the plant (world axes, at the sole frame).
     pub w_true: [f64; 6],
     /// Desired joint torque tau_d and realized spring torque tau (eq. 5), N m.
