@@ -1,6 +1,7 @@
 //! The Sec. VII.B release (Fig. 2), shortened to 1.1 s: the instantaneous QP drops the right
 //! foot's load in one tick when told, the MPC's desired force changes smoothly.
 #![allow(non_snake_case)]
+use mpc_examples::figures;
 use mpc_examples::scenario::{
     Distribution, Log, ScenarioOptions, run_scenario, wrenches_of_torque,
 };
@@ -58,6 +59,30 @@ fn qp_drops_the_right_load_in_one_tick_and_the_mpc_does_not() {
     );
     assert!(mpc_step < 0.05 * step, "mpc step {mpc_step} vs qp {step}");
     assert!(mpc.fallbacks() <= 1, "{} fallbacks", mpc.fallbacks());
+
+    // The CSV holds every tick of both runs with the logged values.
+    let dir = std::env::temp_dir().join(format!("scenario_release_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("fig2.csv");
+    figures::csv(&path, &qp, &mpc).unwrap();
+    figures::fig2(&dir.join("fig2.svg"), &qp, &mpc).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 1 + 2 * figures::csv_columns_per_run());
+    let col = header
+        .iter()
+        .position(|h| *h == "qp.right.fz_desired")
+        .unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), qp.samples.len());
+    let k = (opts.qp_release / opts.dt).round() as usize;
+    assert!((rows[k][0] - opts.qp_release).abs() < 1e-9);
+    assert!((rows[k][col] - after).abs() < 1e-5 * (1.0 + after.abs()));
+    assert!((rows[k - 1][col] - before).abs() < 1e-5 * before);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The paper's claim for the MPC (Fig. 2, blue): the right contact force is already about
