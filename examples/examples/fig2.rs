@@ -32,14 +32,14 @@ struct Args {
 
 fn print_run(name: &str, log: &Log) {
     let release = log.release;
-    println!(
-        "{name}.right_normal_force_step_N {:.3}",
-        log.normal_force_step(1).0
-    );
-    println!(
-        "{name}.right_normal_force_step_at_s {:.3}",
-        log.normal_force_step(1).1
-    );
+    // The release event of Fig. 2: up to 0.2 s after the contact is disabled (a later fall
+    // would dominate the whole-run value, printed as well).
+    let (step, at) = log.normal_force_step_in(1, 0.0, release + 0.2);
+    println!("{name}.right_normal_force_step_N {step:.3}");
+    println!("{name}.right_normal_force_step_at_s {at:.3}");
+    let (step, at) = log.normal_force_step(1);
+    println!("{name}.right_normal_force_step_whole_run_N {step:.3}");
+    println!("{name}.right_normal_force_step_whole_run_at_s {at:.3}");
     println!(
         "{name}.right_normal_force_at_release_N {:.3}",
         log.desired_normal_force(1, release).unwrap_or(f64::NAN)
@@ -79,6 +79,12 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
         }
     }
     let fell = qp.fell || mpc.fell;
+    for (n, l) in [("qp", &qp), ("mpc", &mpc)] {
+        println!(
+            "{n}.fell_at_s {}",
+            if l.fell { l.duration() } else { f64::NAN }
+        );
+    }
     println!("fell {fell}");
     Ok(!fell)
 }

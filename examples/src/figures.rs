@@ -23,10 +23,12 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> FigureError {
 const LEG: [&str; 2] = ["left", "right"];
 const JOINT: [&str; 3] = ["hip", "knee", "ankle"];
 
-/// (min, max) of the values with a 5 % margin.
-fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+/// (min, max) of the values within `bounds` (a fall can blow the desired values up), with
+/// a 5 % margin.
+fn range(v: impl Iterator<Item = f64>, bounds: (f64, f64)) -> (f64, f64) {
     let (lo, hi) = v
         .filter(|x| x.is_finite())
+        .map(|x| x.clamp(bounds.0, bounds.1))
         .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     if lo > hi {
         return (-1.0, 1.0);
@@ -47,7 +49,7 @@ pub fn fig2(path: &Path, qp: &Log, mpc: &Log) -> Result<(), FigureError> {
             .iter()
             .chain(&mpc.samples)
             .map(|s| s.w_d[3 * i + 1]);
-        let (lo, hi) = range(all);
+        let (lo, hi) = range(all, (-0.5 * qp.weight, 2.0 * qp.weight));
         let mut chart = ChartBuilder::on(area)
             .caption(
                 format!("{} foot: desired normal force", LEG[i]),
@@ -115,7 +117,8 @@ pub fn fig3(path: &Path, log: &Log) -> Result<(), FigureError> {
                 }
             })
             .collect();
-        let (lo, hi) = range(vals.into_iter());
+        let bound = if panel < 2 { 250.0 } else { 450.0 };
+        let (lo, hi) = range(vals.into_iter(), (-bound, bound));
         let mut chart = ChartBuilder::on(area)
             .caption(
                 format!("{title} [{:?}]", log.distribution),

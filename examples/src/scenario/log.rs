@@ -93,8 +93,14 @@ impl Log {
     /// Largest |change| of contact `i`'s desired normal force between two ticks, and the
     /// time of the later tick.
     pub fn normal_force_step(&self, i: usize) -> (f64, f64) {
+        self.normal_force_step_in(i, f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// [`Self::normal_force_step`] over the ticks with t0 <= t <= t1 (the later tick).
+    pub fn normal_force_step_in(&self, i: usize, t0: f64, t1: f64) -> (f64, f64) {
         self.samples
             .windows(2)
+            .filter(|w| w[1].t >= t0 && w[1].t <= t1)
             .map(|w| ((w[1].w_d[fz(i)] - w[0].w_d[fz(i)]).abs(), w[1].t))
             .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
     }
