@@ -23,21 +23,42 @@ pub const STEPS: usize = 10;
 pub const DT: f64 = 0.01;
 /// Length of the task wrench W_T (eq. 8).
 pub const TASK_DIM: usize = BASE_DOFS + WRENCH_DIM * CONTACTS;
-/// The motor torque plan tau_0..tau_N-1 (N x n): the first decision variables.
+/// The motor torque plan tau_0..tau_N-1 (N x n): the decision variables of the QP.
 pub const PLAN: usize = 60;
-/// One slack per soft row (docs/formulation.md, "Constraints"), after the plan, in
-/// row order: l <= a'x - s <= u with cost rho/2 s^2.
+/// Decision variables of the QP: the plan. Soft rows (docs/formulation.md,
+/// "Constraints": l <= a'x - s <= u with cost rho/2 s^2) keep their slacks inside the
+/// kernel, which brings a slack into its working space only when its row is active.
+pub const VARIABLES: usize = PLAN;
+/// One slack per soft row, reported after the plan in [`Solver`]'s solution, in row
+/// order.
 pub const SLACKS: usize = 220;
-/// Decision variables x = [plan; slacks].
-pub const VARIABLES: usize = PLAN + SLACKS;
-/// Soft rows of one stage.
-pub const SOFT_PER_STAGE: usize = 22;
-/// Position of each row of a stage among that stage's slacks (`usize::MAX`: hard row).
-const SLACK_OFFSET: [usize; ROWS_PER_STAGE] = [
-    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
+/// Working dimension capacity of the kernel: the plan plus up to as many slacks.
+pub const WORKING: usize = 2 * VARIABLES;
+/// rho of each row of a stage (`qp::HARD` for a hard row).
+const ROW_PENALTY: [f64; ROWS_PER_STAGE] = [
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
+    10000.0,
 ];
-/// rho of a soft row's slack.
-const SOFT_WEIGHT: f64 = 10000.0;
 /// Rows of a contact at one stage (eq. 3): normal force, friction, centre of pressure.
 pub const CONTACT_ROWS: usize = 5;
 /// Rows of one stage: motor velocity (eq. 6), joint torque, contact rows (eq. 3).
@@ -409,7 +430,7 @@ impl Params {
     }
 }
 /// The QP kernel at this problem's size.
-pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS>>;
+pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, WORKING>>;
 /// The solver: owns the parameters, the condensing workspace, the QP kernel with its
 /// previous working set (warm start), and the outputs. Nothing allocates after `new`.
 #[derive(Debug)]
@@ -437,7 +458,8 @@ pub struct Solver {
     tau_d: [[f64; JOINTS]; STEPS + 1],
     tau_d_dot: [[f64; JOINTS]; STEPS + 1],
     tau_d_ddot: [[f64; JOINTS]; STEPS + 1],
-    solution: [f64; VARIABLES],
+    /// [plan; slacks of the soft rows in row order].
+    solution: [f64; PLAN + SLACKS],
     objective: f64,
 }
 impl Solver {
@@ -453,10 +475,7 @@ impl Solver {
         data.A.fill(0.0);
         for s in 0..STEPS {
             for q in 0..ROWS_PER_STAGE {
-                if SLACK_OFFSET[q] != usize::MAX {
-                    let col = PLAN + s * SOFT_PER_STAGE + SLACK_OFFSET[q];
-                    data.A[(s * ROWS_PER_STAGE + q) * VARIABLES + col] = -1.0;
-                }
+                data.rho[s * ROWS_PER_STAGE + q] = ROW_PENALTY[q];
             }
         }
         Ok(Self {
@@ -474,7 +493,7 @@ impl Solver {
             tau_d: [[0.0; JOINTS]; STEPS + 1],
             tau_d_dot: [[0.0; JOINTS]; STEPS + 1],
             tau_d_ddot: [[0.0; JOINTS]; STEPS + 1],
-            solution: [0.0; VARIABLES],
+            solution: [0.0; PLAN + SLACKS],
             objective: f64::NAN,
         })
     }
@@ -664,9 +683,6 @@ impl Solver {
             f[a] -= rate * p.tau_prev[a];
             self.c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
         }
-        for d in PLAN..VARIABLES {
-            H[d * VARIABLES + d] = SOFT_WEIGHT;
-        }
         for r in 0..PLAN {
             for c in r + 1..PLAN {
                 H[r * VARIABLES + c] = H[c * VARIABLES + r];
@@ -677,10 +693,6 @@ impl Solver {
                 lb[j * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
                 ub[j * JOINTS + a] = MOTOR_TORQUE_MAX[a];
             }
-        }
-        for d in PLAN..VARIABLES {
-            lb[d] = f64::NEG_INFINITY;
-            ub[d] = f64::INFINITY;
         }
         for s in 0..STEPS {
             let base = s * ROWS_PER_STAGE;
@@ -842,7 +854,16 @@ impl PredictiveSolver for Solver {
             | qp::Status::NumericalError
             | qp::Status::CapacityExceeded => MpcStatus::NumericalError,
         };
-        self.solution.copy_from_slice(self.kernel.x());
+        self.solution[..PLAN].copy_from_slice(self.kernel.x());
+        let soft = self
+            .kernel
+            .slacks()
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| ROW_PENALTY[r % ROWS_PER_STAGE] < qp::INFINITY);
+        for (dst, (_, sl)) in self.solution[PLAN..].iter_mut().zip(soft) {
+            *dst = *sl;
+        }
         self.predict();
         self.objective = self.kernel.objective() + self.c;
         MpcReport {

@@ -172,6 +172,22 @@ fn check(sp: &Soft, label: &str) -> Option<(usize, usize)> {
             "{label}: row {i} dual {y} vs rho s {ys}"
         );
     }
+    // A capacity for only the slacks active at the solution (plus one): coordinates of
+    // soft rows that left the working set are released and reused.
+    let active = soft.iter().filter(|&&i| sl[i] != 0.0).count();
+    let mut small = sp.native(n + active + 1);
+    match small.solve() {
+        Status::Solved => {
+            for (a, b) in small.x().iter().zip(x) {
+                assert!(close(*a, *b, 1e-7), "{label}: small capacity x {a} vs {b}");
+            }
+            for (a, b) in small.slacks().iter().zip(sl) {
+                assert!(close(*a, *b, 1e-7), "{label}: small capacity s {a} vs {b}");
+            }
+        }
+        Status::CapacityExceeded => {}
+        other => panic!("{label}: small capacity status {other:?}"),
+    }
     Some((nat.iterations(), exk.iterations()))
 }
 
@@ -441,4 +457,40 @@ fn warm_starts_with_soft_rows_match_cold() {
         it_warm < it_cold,
         "warm {it_warm} vs cold {it_cold} iterations"
     );
+}
+
+/// A warm start brings in the previous soft rows, which leave at once (negative
+/// multipliers); the new violated soft rows then reuse their released coordinates.
+#[test]
+fn released_slack_coordinates_are_reused() {
+    let mut qp = QpSolver::new(VecStorage::with_capacity(2, 4, 4), Settings::default()).unwrap();
+    // x0 <= 0, x1 <= 0, x0 >= 0, x1 >= -0.5, all soft.
+    qp.load_soft(
+        &[1.0, 0.0, 0.0, 1.0],
+        &[-1.0, -1.0],
+        &[-1e20; 2],
+        &[1e20; 2],
+        &[1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0],
+        &[f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0, -0.5],
+        &[0.0, 0.0, f64::INFINITY, f64::INFINITY],
+        &[1.0, 3.0, 2.0, 4.0],
+    )
+    .unwrap();
+    assert_eq!(qp.solve(), Status::Solved);
+    // x_j = s_j = 1 / (1 + rho_j) on the upper rows.
+    assert!((qp.x()[0] - 0.5).abs() < 1e-12 && (qp.x()[1] - 0.25).abs() < 1e-12);
+    assert_eq!(qp.working_dimension(), 4);
+    qp.data_mut().f.copy_from_slice(&[1.0, 1.0]);
+    assert_eq!(qp.solve_warm(), Status::Solved);
+    // Lower rows active: x0 - s2 = 0, x0 + 1 + 2 s2 = 0 gives x0 = -1/3; x1 - s3 = -0.5,
+    // x1 + 1 + 4 s3 = 0 gives x1 = -0.6.
+    let (x, s) = (qp.x(), qp.slacks());
+    assert!((x[0] + 1.0 / 3.0).abs() < 1e-12, "{x:?}");
+    assert!((x[1] + 0.6).abs() < 1e-12, "{x:?}");
+    assert!((s[2] - x[0]).abs() < 1e-12 && (s[3] - (x[1] + 0.5)).abs() < 1e-12);
+    assert_eq!((s[0], s[1]), (0.0, 0.0));
+    let y = qp.row_duals();
+    assert!((y[2] - 2.0 * s[2]).abs() < 1e-12 && (y[3] - 4.0 * s[3]).abs() < 1e-12);
+    assert!(y[0] == 0.0 && y[1] == 0.0);
+    assert_eq!(qp.working_dimension(), 4);
 }

@@ -55,11 +55,10 @@ pub fn module_body(spec: &Spec) -> Result<TokenStream, SpecError> {
     })
 }
 
-/// Position of each row of a stage among the stage's slacks (`None` for a hard row).
-fn slack_offsets(spec: &Spec, per_stage: usize) -> Vec<Option<usize>> {
+/// Whether each row of a stage is soft (velocity rows, torque rows, then contact rows).
+fn soft_rows(spec: &Spec, per_stage: usize) -> Vec<bool> {
     let n = spec.n_joints();
     let c = &spec.constraints;
-    let mut next = 0;
     (0..per_stage)
         .map(|q| {
             let kind = match q {
@@ -67,10 +66,7 @@ fn slack_offsets(spec: &Spec, per_stage: usize) -> Vec<Option<usize>> {
                 q if q < 2 * n => c.spring_torque,
                 _ => c.contact,
             };
-            (kind == Hardness::Soft).then(|| {
-                next += 1;
-                next - 1
-            })
+            kind == Hardness::Soft
         })
         .collect()
 }
@@ -82,18 +78,22 @@ fn emit_sizes(
     per_stage: usize,
     per_contact: usize,
 ) -> TokenStream {
-    let offsets = slack_offsets(spec, per_stage);
-    let soft_per_stage = offsets.iter().flatten().count();
+    let soft = soft_rows(spec, per_stage);
+    let soft_per_stage = soft.iter().filter(|s| **s).count();
     let slacks = usize_lit(soft_per_stage * spec.horizon.steps);
-    let soft_per_stage = usize_lit(soft_per_stage);
-    let offsets = offsets.iter().map(|o| match o {
-        Some(o) => {
-            let l = usize_lit(*o);
-            quote!(#l)
-        }
-        None => quote!(usize::MAX),
-    });
     let soft_weight = f64_lit(spec.constraints.soft_weight);
+    let penalties = soft.iter().map(|s| {
+        if *s {
+            quote!(#soft_weight)
+        } else {
+            quote!(qp::HARD)
+        }
+    });
+    let working = if soft_per_stage > 0 {
+        quote!(2 * VARIABLES)
+    } else {
+        quote!(VARIABLES)
+    };
     let n = usize_lit(spec.n_joints());
     let nc = usize_lit(spec.n_contacts());
     let w = usize_lit(spec.wrench_dim);
@@ -119,19 +119,19 @@ fn emit_sizes(
         pub const DT: f64 = #dt;
         /// Length of the task wrench W_T (eq. 8).
         pub const TASK_DIM: usize = BASE_DOFS + WRENCH_DIM * CONTACTS;
-        /// The motor torque plan tau_0..tau_N-1 (N x n): the first decision variables.
+        /// The motor torque plan tau_0..tau_N-1 (N x n): the decision variables of the QP.
         pub const PLAN: usize = #plan;
-        /// One slack per soft row (docs/formulation.md, "Constraints"), after the plan, in
-        /// row order: l <= a'x - s <= u with cost rho/2 s^2.
+        /// Decision variables of the QP: the plan. Soft rows (docs/formulation.md,
+        /// "Constraints": l <= a'x - s <= u with cost rho/2 s^2) keep their slacks inside the
+        /// kernel, which brings a slack into its working space only when its row is active.
+        pub const VARIABLES: usize = PLAN;
+        /// One slack per soft row, reported after the plan in [`Solver`]'s solution, in row
+        /// order.
         pub const SLACKS: usize = #slacks;
-        /// Decision variables x = [plan; slacks].
-        pub const VARIABLES: usize = PLAN + SLACKS;
-        /// Soft rows of one stage.
-        pub const SOFT_PER_STAGE: usize = #soft_per_stage;
-        /// Position of each row of a stage among that stage's slacks (`usize::MAX`: hard row).
-        const SLACK_OFFSET: [usize; ROWS_PER_STAGE] = [#(#offsets),*];
-        /// rho of a soft row's slack.
-        const SOFT_WEIGHT: f64 = #soft_weight;
+        /// Working dimension capacity of the kernel: the plan plus up to as many slacks.
+        pub const WORKING: usize = #working;
+        /// rho of each row of a stage (`qp::HARD` for a hard row).
+        const ROW_PENALTY: [f64; ROWS_PER_STAGE] = [#(#penalties),*];
         /// Rows of a contact at one stage (eq. 3): normal force, friction, centre of pressure.
         pub const CONTACT_ROWS: usize = #per_contact;
         /// Rows of one stage: motor velocity (eq. 6), joint torque, contact rows (eq. 3).
@@ -360,7 +360,7 @@ fn emit_solver() -> TokenStream {
     let outputs = emit_outputs();
     quote! {
         /// The QP kernel at this problem's size.
-        pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS>>;
+        pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, WORKING>>;
 
         /// The solver: owns the parameters, the condensing workspace, the QP kernel with its
         /// previous working set (warm start), and the outputs. Nothing allocates after `new`.
@@ -389,7 +389,8 @@ fn emit_solver() -> TokenStream {
             tau_d: [[f64; JOINTS]; STEPS + 1],
             tau_d_dot: [[f64; JOINTS]; STEPS + 1],
             tau_d_ddot: [[f64; JOINTS]; STEPS + 1],
-            solution: [f64; VARIABLES],
+            /// [plan; slacks of the soft rows in row order].
+            solution: [f64; PLAN + SLACKS],
             objective: f64,
         }
 
@@ -404,15 +405,12 @@ fn emit_solver() -> TokenStream {
             pub fn with_settings(settings: qp::Settings) -> Result<Self, qp::SetupError> {
                 let mut kernel = Kernel::new(qp::ArrayStorage::new(), settings)?;
                 // Structural zeros of A stay zero: per tick only the Toeplitz band of the plan
-                // columns is written. A soft row's slack column holds -1.
+                // columns is written. Row penalties are fixed.
                 let data = kernel.data_mut();
                 data.A.fill(0.0);
                 for s in 0..STEPS {
                     for q in 0..ROWS_PER_STAGE {
-                        if SLACK_OFFSET[q] != usize::MAX {
-                            let col = PLAN + s * SOFT_PER_STAGE + SLACK_OFFSET[q];
-                            data.A[(s * ROWS_PER_STAGE + q) * VARIABLES + col] = -1.0;
-                        }
+                        data.rho[s * ROWS_PER_STAGE + q] = ROW_PENALTY[q];
                     }
                 }
                 Ok(Self {
@@ -430,7 +428,7 @@ fn emit_solver() -> TokenStream {
                     tau_d: [[0.0; JOINTS]; STEPS + 1],
                     tau_d_dot: [[0.0; JOINTS]; STEPS + 1],
                     tau_d_ddot: [[0.0; JOINTS]; STEPS + 1],
-                    solution: [0.0; VARIABLES],
+                    solution: [0.0; PLAN + SLACKS],
                     objective: f64::NAN,
                 })
             }
@@ -522,7 +520,16 @@ fn emit_solve() -> TokenStream {
                     MpcStatus::NumericalError
                 }
             };
-            self.solution.copy_from_slice(self.kernel.x());
+            self.solution[..PLAN].copy_from_slice(self.kernel.x());
+            let soft = self
+                .kernel
+                .slacks()
+                .iter()
+                .enumerate()
+                .filter(|(r, _)| ROW_PENALTY[r % ROWS_PER_STAGE] < qp::INFINITY);
+            for (dst, (_, sl)) in self.solution[PLAN..].iter_mut().zip(soft) {
+                *dst = *sl;
+            }
             self.predict();
             self.objective = self.kernel.objective() + self.c;
             MpcReport { status, iterations: self.kernel.iterations() }
@@ -718,24 +725,17 @@ fn emit_condense() -> TokenStream {
                 f[a] -= rate * p.tau_prev[a];
                 self.c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
             }
-            for d in PLAN..VARIABLES {
-                H[d * VARIABLES + d] = SOFT_WEIGHT;
-            }
             for r in 0..PLAN {
                 for c in r + 1..PLAN {
                     H[r * VARIABLES + c] = H[c * VARIABLES + r];
                 }
             }
-            // Bounds on the plan (eq. 7); slacks are free.
+            // Bounds on the plan (eq. 7).
             for j in 0..STEPS {
                 for a in 0..JOINTS {
                     lb[j * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
                     ub[j * JOINTS + a] = MOTOR_TORQUE_MAX[a];
                 }
-            }
-            for d in PLAN..VARIABLES {
-                lb[d] = f64::NEG_INFINITY;
-                ub[d] = f64::INFINITY;
             }
             // Rows of stage k = s + 1: motor velocity (eq. 6), joint torque, contacts (eq. 3).
             for s in 0..STEPS {

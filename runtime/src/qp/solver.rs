@@ -29,6 +29,8 @@ pub struct QpSolver<S: Storage> {
     cap: usize,
     /// Working-set size.
     q: usize,
+    /// Working dimension at the end of the last solve.
+    nw: usize,
     iterations: usize,
     status: Status,
     objective: f64,
@@ -97,6 +99,7 @@ impl<S: Storage> QpSolver<S> {
             m,
             cap,
             q: 0,
+            nw: n,
             iterations: 0,
             status: Status::Unsolved,
             objective: f64::NAN,
@@ -114,6 +117,12 @@ impl<S: Storage> QpSolver<S> {
     /// Capacity of the working dimension (n plus the soft-row slacks one solve may use).
     pub fn capacity(&self) -> usize {
         self.cap
+    }
+    /// Working dimension at the end of the last solve: n plus the slack coordinates then in
+    /// use (coordinates of soft rows that left the working set are only released when the
+    /// capacity is reached).
+    pub fn working_dimension(&self) -> usize {
+        self.nw
     }
     pub fn settings(&self) -> &Settings {
         &self.settings
@@ -313,6 +322,7 @@ impl<S: Storage> QpSolver<S> {
         };
         let status = k.solve(q_warm);
         self.q = k.q;
+        self.nw = k.nw;
         self.iterations = k.iter;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
@@ -428,11 +438,15 @@ impl Kernel<'_> {
 
     /// Gives soft row i its slack coordinate if it has none: H_aug gains rho_i on a new
     /// diagonal entry, so J gains the column e_t / sqrt(rho_i), appended as an inactive one
-    /// (the working normals have no component there, J'N = [R; 0] is unchanged). False if
-    /// the capacity is used up.
+    /// (the working normals have no component there, J'N = [R; 0] is unchanged). At
+    /// capacity, the coordinate of a soft row outside the working set is released first;
+    /// false if there is none.
     fn ensure_slot(&mut self, i: usize) -> bool {
         if self.w.slot[i] != NONE {
             return true;
+        }
+        if self.nw >= self.cap && !self.release_slot() {
+            return false;
         }
         let (t, ld) = (self.nw, self.cap);
         if t >= ld {
@@ -448,6 +462,47 @@ impl Kernel<'_> {
         self.w.slot[i] = t;
         self.w.coord_row[t] = i;
         self.nw = t + 1;
+        true
+    }
+
+    /// Removes the slack coordinate t of a soft row outside the working set. Row t of J (g)
+    /// vanishes on the active columns (N = H_aug J1 R has a zero row t) and its slack is 0
+    /// (y = rho s = 0 off the working set), so rotations of the inactive columns gather g
+    /// into the last column, which then is e_t / sqrt(rho) and leaves with coordinate t; the
+    /// last coordinate moves into t. False if no coordinate can be released.
+    fn release_slot(&mut self) -> bool {
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        let Some(t) = (n..nw).find(|&t| self.w.rstate[self.w.coord_row[t]] == 0) else {
+            return false;
+        };
+        if q + 1 > nw {
+            return false;
+        }
+        let last = nw - 1;
+        for j in q..last {
+            let (ga, gb) = (self.w.Jt[j * ld + t], self.w.Jt[(j + 1) * ld + t]);
+            if ga == 0.0 {
+                continue;
+            }
+            let h = libm::hypot(ga, gb);
+            let (cs, sn) = (gb / h, -ga / h);
+            let (r0, r1) = two_rows(self.w.Jt, ld, j);
+            rotate(cs, sn, &mut r0[..nw], &mut r1[..nw]);
+            self.w.Jt[j * ld + t] = 0.0;
+        }
+        let row = self.w.coord_row[t];
+        self.w.slot[row] = NONE;
+        if t != last {
+            for j in 0..last {
+                self.w.Jt[j * ld + t] = self.w.Jt[j * ld + last];
+            }
+            self.w.x[t] = self.w.x[last];
+            let moved = self.w.coord_row[last];
+            self.w.slot[moved] = t;
+            self.w.coord_row[t] = moved;
+        }
+        self.w.x[last] = 0.0;
+        self.nw = last;
         true
     }
 
