@@ -218,6 +218,7 @@ fn columns() -> Vec<String> {
         "fallback",
         "tick_error",
         "tick_us",
+        "mpc_slack_sum",
     ] {
         c.push(n.into());
     }
@@ -246,6 +247,7 @@ fn values(s: &Sample, out: &mut Vec<f64>) {
         out.push(if b { 1.0 } else { 0.0 });
     }
     out.push(s.tick_s * 1e6);
+    out.push(s.mpc_slack_sum);
 }
 
 /// CSV with a header row: time, then every signal of the QP run (`qp.` prefix) and of the

@@ -439,8 +439,17 @@ fn simulate<P: PredictiveSolver>(
         };
         let base_task: [f64; 3] = core::array::from_fn(|r| ctrl.task_wrench()[r]);
         let (base_d, base_plan1) = (produced(&w_d), produced(&w_plan1));
+        // Soft-constraint slacks of the MPC's QP (x = [plan; slacks]).
+        let mpc_slack_sum = ctrl.solver().map_or(0.0, |p| {
+            let d = p.dims();
+            p.solution()[d.joints * d.steps..]
+                .iter()
+                .map(|v| v.abs())
+                .sum()
+        });
         let com = ctrl.robot_state().com();
         let sample = Sample {
+            mpc_slack_sum,
             base_task,
             base_d,
             base_plan1,

@@ -18,6 +18,8 @@ pub struct Sample {
     pub base_task: [f64; 3],
     pub base_d: [f64; 3],
     pub base_plan1: [f64; 3],
+    /// MPC only: sum of |slack| of its soft constraint rows (0: none violated).
+    pub mpc_slack_sum: f64,
     /// True ground wrenches of the plant (world axes, at the sole frame).
     pub w_true: [f64; 6],
     /// Desired joint torque tau_d and realized spring torque tau (eq. 5), N m.
