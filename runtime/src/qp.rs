@@ -22,9 +22,11 @@
 //! (x, s) with `H_aug = blockdiag(H, diag(rho))` and brings the coordinate of `s_i` in only
 //! when row i first enters the working set during a solve (J gains the entry
 //! `1/sqrt(rho_i)` on a new inactive column; the row's normal is `[a_i; -1]`). The working
-//! dimension n + (slacks brought in) is bounded by the storage's capacity W; a solve that
-//! would exceed it stops with [`Status::CapacityExceeded`]. A soft row's normal is never
-//! dependent on the others, so soft rows never make a problem infeasible.
+//! dimension n + (slacks in use) is bounded by the storage's capacity W: at capacity the
+//! coordinate of a soft row that has left the working set is released (its slack is 0);
+//! a solve that needs more than W - n soft rows in the working set at once stops with
+//! [`Status::CapacityExceeded`]. A soft row's normal is never dependent on the others, so
+//! soft rows never make a problem infeasible.
 //!
 //! # Multipliers (sign convention)
 //!
@@ -141,8 +143,8 @@ pub enum Status {
     NumericalError,
     /// The data contain NaN / infinite entries where not allowed, or crossed bounds.
     InvalidInput(InputError),
-    /// More soft-row slacks entered the working space than the storage's capacity W - n
-    /// allows; x is the last iterate. Reported as numerical_error: a sizing problem.
+    /// More soft rows had to be in the working set at once than the storage's capacity
+    /// W - n allows; x is the last iterate. Reported as numerical_error: a sizing problem.
     CapacityExceeded,
 }
 
