@@ -241,8 +241,25 @@ pub fn plan_cost(spec: &Spec, params: &TickParams, plan: &DVector<f64>) -> f64 {
     0.5 * R.norm_squared() + soft
 }
 
-/// Runs `opts.count` random instances through the reference and `solver`, alternating cold
-/// and warm starts (instance i warm-starts from instance i-1 when i is odd).
+/// The instance `dt` seconds later, to first order: motor and link positions advanced by
+/// their velocities, task wrenches by their rates; modes unchanged.
+pub fn next_tick(params: &TickParams, dt: f64) -> TickParams {
+    let mut next = params.clone();
+    next.theta += &params.theta_dot * dt;
+    for (q, q_dot) in next.q.iter_mut().zip(&params.q_dot) {
+        *q += q_dot * dt;
+    }
+    for (q_dot, q_ddot) in next.q_dot.iter_mut().zip(&params.q_ddot) {
+        *q_dot += q_ddot * dt;
+    }
+    for (w, w_dot) in next.w_task.iter_mut().zip(&params.w_task_dot) {
+        *w += w_dot * dt;
+    }
+    next
+}
+
+/// Runs `opts.count` instances through the reference and `solver`, alternating cold starts
+/// on random instances and warm starts on the same instance one tick later.
 pub fn check(spec: &Spec, solver: &mut dyn PredictiveSolver, opts: &Options) -> Report {
     let mut report = Report {
         instances: opts.count,
@@ -252,8 +269,15 @@ pub fn check(spec: &Spec, solver: &mut dyn PredictiveSolver, opts: &Options) -> 
     let fail = |report: &mut Report, index: usize, what: String| {
         report.mismatches.push(Mismatch { index, what });
     };
+    let mut previous: Option<TickParams> = None;
     for index in 0..opts.count {
-        let params = seeded_params(spec, opts.seed, index as u64, &opts.instances);
+        // Even instances start cold from a fresh random instance; odd ones warm-start on the
+        // previous instance one control tick later, as the solver is used on a robot.
+        let params = match previous.take() {
+            Some(p) if index % 2 == 1 => next_tick(&p, 1e-3),
+            _ => seeded_params(spec, opts.seed, index as u64, &opts.instances),
+        };
+        previous = Some(params.clone());
         let reference = mpc_spec::reference::solve(spec, &params);
         if index % 2 == 0 {
             solver.reset_warm_start();

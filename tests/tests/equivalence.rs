@@ -36,21 +36,21 @@ fn run<S: PredictiveSolver + 'static>(spec_file: &str, count: usize, make: fn() 
 
 #[test]
 fn c_runner_sea_matches_the_reference() {
-    run("c_runner_sea.json", 100, || {
+    run("c_runner_sea.json", 1000, || {
         mpc_generated::c_runner_sea::Solver::new().expect("solver")
     });
 }
 
 #[test]
 fn c_runner_vea_matches_the_reference() {
-    run("c_runner_vea.json", 100, || {
+    run("c_runner_vea.json", 1000, || {
         mpc_generated::c_runner_vea::Solver::new().expect("solver")
     });
 }
 
 #[test]
 fn humanoid_3d_matches_the_reference() {
-    run("humanoid_3d.json", 12, || {
+    run("humanoid_3d.json", 60, || {
         mpc_generated::humanoid_3d::Solver::new().expect("solver")
     });
 }
