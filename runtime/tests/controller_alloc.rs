@@ -1,53 +1,15 @@
 //! 10,000 instantaneous-distribution ticks allocate nothing, and the timing statistics are
 //! consistent.
 #![allow(non_snake_case)]
-#![allow(unsafe_code)]
+mod alloc_counter;
 mod controller_support;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use alloc_counter::allocations;
 use controller_support::mock::{Mock, N};
 use controller_support::*;
 use mpc_runtime::balancer::BalanceReference;
 use mpc_runtime::controller::{Controller, DistributionStatus, Reference, TickTimer};
 use mpc_runtime::mpc::{ContactMode, MpcStatus};
-
-struct Counting;
-
-thread_local! {
-    /// Allocations of this thread only (the test harness allocates on its own threads).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note() {
-    ALLOCATIONS.with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: forwards to the system allocator, only counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
 
 #[test]
 fn ten_thousand_ticks_allocate_nothing() {
