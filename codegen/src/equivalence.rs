@@ -139,7 +139,8 @@ pub fn load_params(solver: &mut dyn PredictiveSolver, params: &TickParams) -> bo
             .flat_map(|m| (0..m.nrows()).flat_map(move |r| (0..m.ncols()).map(move |c| m[(r, c)])))
             .collect::<Vec<_>>()
     };
-    let pairs: [(&mut [f64], Vec<f64>); 12] = [
+    let J_xl = &params.J_xl;
+    let pairs: [(&mut [f64], Vec<f64>); 13] = [
         (p.theta, params.theta.iter().copied().collect()),
         (p.theta_dot, params.theta_dot.iter().copied().collect()),
         (p.q, flat(&params.q)),
@@ -148,6 +149,7 @@ pub fn load_params(solver: &mut dyn PredictiveSolver, params: &TickParams) -> bo
         (p.q_dddot, flat(&params.q_dddot)),
         (p.J_u, mat_rows(&params.J_u)),
         (p.J_l, mat_rows(&params.J_l)),
+        (p.J_xl, mat_rows(std::slice::from_ref(J_xl))),
         (p.w_task, flat(&params.w_task)),
         (p.w_task_dot, flat(&params.w_task_dot)),
         (p.w_task_ddot, flat(&params.w_task_ddot)),

@@ -22,7 +22,9 @@ pub const STEPS: usize = 10;
 /// dt: length of a step, s.
 pub const DT: f64 = 0.01;
 /// Length of the task wrench W_T (eq. 8).
-pub const TASK_DIM: usize = BASE_DOFS + WRENCH_DIM * CONTACTS;
+pub const TASK_DIM: usize = BASE_DOFS + CONTACT_WRENCHES;
+/// Length of the stacked contact wrenches W_C.
+pub const CONTACT_WRENCHES: usize = WRENCH_DIM * CONTACTS;
 /// The motor torque plan tau_0..tau_N-1 (N x n): the decision variables of the QP.
 pub const PLAN: usize = 60;
 /// Decision variables of the QP: the plan. Soft rows (docs/formulation.md,
@@ -367,8 +369,12 @@ pub struct Params {
     pub q_dddot: [[f64; JOINTS]; STEPS + 1],
     /// J_C,i,u per contact (w x n_b).
     pub J_u: [[[f64; BASE_DOFS]; WRENCH_DIM]; CONTACTS],
-    /// J_C,i,l per contact (w x w), columns in CONTACT_JOINTS order.
+    /// J_C,i,l per contact (w x w), columns in CONTACT_JOINTS order, with the hip
+    /// held still (it depends on the contact's own joints only).
     pub J_l: [[[f64; WRENCH_DIM]; WRENCH_DIM]; CONTACTS],
+    /// J_x,l (n_b x n): base velocity per joint velocity with the hip held still; it
+    /// couples every contact to every joint (J_C,l = J_l - J_u J_x,l).
+    pub J_xl: [[f64; JOINTS]; BASE_DOFS],
     /// W_T and its derivatives at stages 1..N (row j is stage j+1).
     pub w_task: [[f64; TASK_DIM]; STEPS],
     pub w_task_dot: [[f64; TASK_DIM]; STEPS],
@@ -389,6 +395,7 @@ impl Default for Params {
             q_dddot: [[0.0; JOINTS]; STEPS + 1],
             J_u: [[[0.0; BASE_DOFS]; WRENCH_DIM]; CONTACTS],
             J_l: [[[0.0; WRENCH_DIM]; WRENCH_DIM]; CONTACTS],
+            J_xl: [[0.0; JOINTS]; BASE_DOFS],
             w_task: [[0.0; TASK_DIM]; STEPS],
             w_task_dot: [[0.0; TASK_DIM]; STEPS],
             w_task_ddot: [[0.0; TASK_DIM]; STEPS],
@@ -406,7 +413,8 @@ impl Params {
             && all(self.q_dddot.as_flattened())
             && all(self.J_u.as_flattened().as_flattened())
             && all(self.J_l.as_flattened().as_flattened())
-            && all(self.w_task.as_flattened()) && all(self.w_task_dot.as_flattened())
+            && all(self.J_xl.as_flattened()) && all(self.w_task.as_flattened())
+            && all(self.w_task_dot.as_flattened())
             && all(self.w_task_ddot.as_flattened()) && all(&self.tau_prev)
     }
 }
@@ -419,8 +427,8 @@ pub struct Solver {
     /// Parameters of the next solve.
     pub params: Params,
     kernel: Kernel,
-    /// X_i: damped inverse of J_C,i,l^T per contact (Sec. VI.A).
-    X: [[[f64; WRENCH_DIM]; WRENCH_DIM]; CONTACTS],
+    /// X: damped inverse of J_C,l^T (Sec. VI.A), contact i in rows i w..(i+1) w.
+    X: [[f64; JOINTS]; CONTACT_WRENCHES],
     /// The task map of eq. 22 without [K, D]: W_T = T tau_hat (TASK_DIM x JOINTS).
     T: [[f64; JOINTS]; TASK_DIM],
     /// Free motor response (plan = 0) Theta_k, stages 0..N.
@@ -462,7 +470,7 @@ impl Solver {
         Ok(Self {
             params: Params::default(),
             kernel,
-            X: [[[0.0; WRENCH_DIM]; WRENCH_DIM]; CONTACTS],
+            X: [[0.0; JOINTS]; CONTACT_WRENCHES],
             T: [[0.0; JOINTS]; TASK_DIM],
             theta_free: [[[0.0; 2]; JOINTS]; STEPS + 1],
             tau_free: [[[0.0; JOINTS]; 3]; STEPS],
@@ -486,37 +494,51 @@ impl Solver {
     /// the kernel's storage. False when a damped inverse does not exist.
     fn condense(&mut self) -> bool {
         let p = &self.params;
+        let mut Jc = [[0.0; JOINTS]; CONTACT_WRENCHES];
         for i in 0..CONTACTS {
-            let J = &p.J_l[i];
-            let mut G = [[0.0; WRENCH_DIM]; WRENCH_DIM];
             for r in 0..WRENCH_DIM {
-                for c in 0..WRENCH_DIM {
+                let row = &mut Jc[i * WRENCH_DIM + r];
+                for a in 0..JOINTS {
                     let mut s = 0.0;
-                    for t in 0..WRENCH_DIM {
-                        s += J[t][r] * J[t][c];
+                    for b in 0..BASE_DOFS {
+                        s += p.J_u[i][r][b] * p.J_xl[b][a];
                     }
-                    G[r][c] = s;
+                    row[a] = -s;
                 }
-                G[r][r] += LAMBDA2;
+                for t in 0..WRENCH_DIM {
+                    row[CONTACT_JOINTS[i][t]] += p.J_l[i][r][t];
+                }
             }
-            if !linalg::cholesky_in_place(&mut G) {
-                return false;
+        }
+        let mut G = [[0.0; JOINTS]; JOINTS];
+        for r in 0..JOINTS {
+            for c in 0..=r {
+                let mut s = 0.0;
+                for t in 0..CONTACT_WRENCHES {
+                    s += Jc[t][r] * Jc[t][c];
+                }
+                G[r][c] = s;
+                G[c][r] = s;
             }
-            for t in 0..WRENCH_DIM {
-                let mut row = J[t];
-                linalg::cholesky_solve(&G, &mut row);
-                self.X[i][t] = row;
-            }
+            G[r][r] += LAMBDA2;
+        }
+        if !linalg::cholesky_in_place(&mut G) {
+            return false;
+        }
+        for t in 0..CONTACT_WRENCHES {
+            let mut row = Jc[t];
+            linalg::cholesky_solve(&G, &mut row);
+            self.X[t] = row;
         }
         for row in self.T.iter_mut() {
             row.fill(0.0);
         }
         for i in 0..CONTACTS {
-            for t in 0..WRENCH_DIM {
-                let a = CONTACT_JOINTS[i][t];
-                for r in 0..WRENCH_DIM {
-                    let x = -self.X[i][r][t];
-                    self.T[BASE_DOFS + i * WRENCH_DIM + r][a] = x;
+            for r in 0..WRENCH_DIM {
+                let t = i * WRENCH_DIM + r;
+                for a in 0..JOINTS {
+                    let x = -self.X[t][a];
+                    self.T[BASE_DOFS + t][a] = x;
                     for b in 0..BASE_DOFS {
                         self.T[b][a] += p.J_u[i][r][b] * x;
                     }
@@ -695,20 +717,21 @@ impl Solver {
                 let active = p.modes[s][i] == ContactMode::Balancing;
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
-                    let mut d = [0.0; WRENCH_DIM];
+                    let mut d = [0.0; JOINTS];
                     let mut free = 0.0;
-                    for t in 0..WRENCH_DIM {
+                    for a in 0..JOINTS {
                         let mut acc = 0.0;
                         for rr in 0..WRENCH_DIM {
-                            acc -= CONTACT_ROW_COEF[i][q][rr] * self.X[i][rr][t];
+                            acc
+                                -= CONTACT_ROW_COEF[i][q][rr]
+                                    * self.X[i * WRENCH_DIM + rr][a];
                         }
-                        d[t] = if active { acc } else { 0.0 };
-                        free += d[t] * self.tau_free[s][0][CONTACT_JOINTS[i][t]];
+                        d[a] = if active { acc } else { 0.0 };
+                        free += d[a] * self.tau_free[s][0][a];
                     }
-                    for t in 0..WRENCH_DIM {
-                        let a = CONTACT_JOINTS[i][t];
+                    for a in 0..JOINTS {
                         for j in 0..=s {
-                            A[r * VARIABLES + j * JOINTS + a] = d[t]
+                            A[r * VARIABLES + j * JOINTS + a] = d[a]
                                 * SIGMA[a][s - j][0];
                         }
                     }
@@ -805,6 +828,7 @@ impl PredictiveSolver for Solver {
             q_dddot: p.q_dddot.as_flattened_mut(),
             J_u: p.J_u.as_flattened_mut().as_flattened_mut(),
             J_l: p.J_l.as_flattened_mut().as_flattened_mut(),
+            J_xl: p.J_xl.as_flattened_mut(),
             w_task: p.w_task.as_flattened_mut(),
             w_task_dot: p.w_task_dot.as_flattened_mut(),
             w_task_ddot: p.w_task_ddot.as_flattened_mut(),

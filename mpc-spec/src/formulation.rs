@@ -156,11 +156,17 @@ pub struct Formulation<'a> {
     pub disc: Discretization,
     /// Joint indices I_i of each contact.
     pub contact_joints: Vec<Vec<usize>>,
-    /// Damped inverse X_i = J_l (J_l' J_l + lambda^2 I)^-1 of J_l^T (Sec. VI.A).
+    /// J_C,l (w n_c x n): the joint columns of the stacked contact Jacobians in the base
+    /// coordinates of the balancer, contact i's rows J_C,i,l[:, I_i] - J_C,i,u J_x,l.
+    pub J_C: DMatrix<f64>,
+    /// Contact i's rows (w x n) of the damped inverse X = J_C (J_C' J_C + lambda^2 I)^-1 of
+    /// J_C,l^T (Sec. VI.A): W_C = -X tau_hat.
     pub X: Vec<DMatrix<f64>>,
     /// `W_C,i = Wc[i] (Theta - Q)`, `Wc[i] = -X_i C[I_i, :]` (w x 2n, eq. 21).
     pub Wc: Vec<DMatrix<f64>>,
-    /// W_T^pred = P (Theta - Q) (eq. 22).
+    /// W_T^pred = T tau_hat (eq. 21-22), task_dim x n: T = -S X.
+    pub T: DMatrix<f64>,
+    /// P = T [K, D] (eq. 22): W_T^pred = P (Theta - Q).
     pub P: DMatrix<f64>,
 }
 
@@ -271,43 +277,38 @@ impl<'a> Formulation<'a> {
         }
         params.validate(spec)?;
 
-        let mut X = Vec::new();
-        let mut Wc = Vec::new();
-        for (i, idx) in contact_joints.iter().enumerate() {
-            let Some(Xi) = damped_inverse_transpose(&params.J_l[i], lambda) else {
-                errors.push(FieldError::new(
-                    format!("J_l[{i}]"),
-                    format!("J_l' J_l + lambda^2 I is singular (lambda = {lambda})"),
-                ));
-                continue;
-            };
-            let mut C_i = DMatrix::zeros(w, 2 * n);
-            for (r, &j) in idx.iter().enumerate() {
-                C_i.set_row(r, &model.C.row(j));
-            }
-            Wc.push(-(&Xi * C_i));
-            X.push(Xi);
-        }
-        if !errors.is_empty() {
-            return Err(errors);
-        }
-        // P = S diag(-X_i) [K, D] (eq. 22), S = [J_u,1' ... J_u,nc'; I].
+        let nc = spec.n_contacts();
+        let J_C = coupled_joint_jacobian(params, &contact_joints, n);
+        let Some(X_all) = damped_inverse_transpose(&J_C, lambda) else {
+            return Err(vec![FieldError::new(
+                "J_l",
+                format!(
+                    "J_C,l' J_C,l + lambda^2 I is singular (lambda = {lambda}; J_C,l from J_l, J_u and J_xl)"
+                ),
+            )]);
+        };
+        let X: Vec<DMatrix<f64>> = (0..nc).map(|i| X_all.rows(i * w, w).into_owned()).collect();
+        let Wc = X.iter().map(|Xi| -(Xi * &model.C)).collect();
+        // T = -S X (eq. 21-22), S = [J_u,1' ... J_u,nc'; I]; P = T [K, D].
         let nb = spec.base_dofs;
-        let mut P = DMatrix::zeros(spec.task_dim(), 2 * n);
-        for (i, Wci) in Wc.iter().enumerate() {
-            let base = params.J_u[i].transpose() * Wci;
-            let mut top = P.view_mut((0, 0), (nb, 2 * n));
+        let mut T = DMatrix::zeros(spec.task_dim(), n);
+        for (i, Xi) in X.iter().enumerate() {
+            let base = -(params.J_u[i].transpose() * Xi);
+            let mut top = T.view_mut((0, 0), (nb, n));
             top += base;
-            P.view_mut((nb + i * w, 0), (w, 2 * n)).copy_from(Wci);
+            T.view_mut((nb + i * w, 0), (w, n)).copy_from(&(-Xi));
         }
+        let P = &T * &model.C;
         Ok(Formulation {
             spec,
             params,
             model,
             disc,
             contact_joints,
+            J_C,
             X,
             Wc,
+            T,
             P,
         })
     }
@@ -598,6 +599,52 @@ fn simulate_with(f: &Formulation, plan: &DVector<f64>) -> Trajectory {
     Trajectory { Theta }
 }
 
+/// W_T^pred from a joint torque (or its derivative) by its definition, without P: the
+/// contact wrenches solve the statics tau = -J_C,l' W_C (eq. 10, damped as in Sec. VI.A),
+/// the base rows sum them, sum_i J_C,i,u' W_C,i (eq. 22).
+fn predicted_task_wrench(f: &Formulation, tau: &DVector<f64>) -> DVector<f64> {
+    let (nb, w) = (f.spec.base_dofs, f.spec.wrench_dim);
+    let n = tau.len();
+    let J = &f.J_C;
+    let lambda = f.spec.cost.jacobian_damping;
+    // W_C = -J (J'J + lambda^2 I)^-1 tau, by Cholesky of the normal matrix.
+    let N = J.transpose() * J + DMatrix::identity(n, n) * (lambda * lambda);
+    let y = N
+        .cholesky()
+        .map_or_else(|| DVector::from_element(n, f64::NAN), |c| c.solve(tau));
+    let W_C = -(J * y);
+    let mut W_T = DVector::zeros(f.spec.task_dim());
+    for i in 0..f.spec.n_contacts() {
+        let Wi = W_C.rows(i * w, w);
+        let mut base = W_T.rows_mut(0, nb);
+        base += f.params.J_u[i].transpose() * Wi;
+        W_T.rows_mut(nb + i * w, w).copy_from(&Wi);
+    }
+    W_T
+}
+
+/// J_C,l (w n_c x n) from the parameters: contact i's rows are its hip-held J_C,i,l on its
+/// own joints I_i, minus the coupling J_C,i,u J_x,l that the base coordinates (CoM and hip
+/// orientation) put on every joint (docs "Contact wrenches and P").
+pub fn coupled_joint_jacobian(
+    params: &TickParams,
+    contact_joints: &[Vec<usize>],
+    n: usize,
+) -> DMatrix<f64> {
+    let w = params.J_l.first().map_or(0, |J| J.nrows());
+    let mut J_C = DMatrix::zeros(w * contact_joints.len(), n);
+    for (i, idx) in contact_joints.iter().enumerate() {
+        let mut rows = J_C.rows_mut(i * w, w);
+        rows -= &params.J_u[i] * &params.J_xl;
+        for (c, &j) in idx.iter().enumerate() {
+            for r in 0..w {
+                rows[(r, j)] += params.J_l[i][(r, c)];
+            }
+        }
+    }
+    J_C
+}
+
 /// Appends sqrt(dt g) .* r: the weighted residual whose half squared norm is the term.
 fn push_weighted(out: &mut Vec<f64>, r: &DVector<f64>, g: &DVector<f64>, dt: f64) {
     out.extend(r.iter().zip(g.iter()).map(|(a, w)| a * (dt * w).sqrt()));
@@ -632,14 +679,16 @@ fn weighted_residuals_with(f: &Formulation, plan: &DVector<f64>) -> DVector<f64>
         let Theta_dot = m.derivative(Theta, &tau1, &Q);
         let tau_dot = (&tau1 - &tau2) / dt;
         let Theta_ddot = &m.A_star * &Theta_dot + &m.B_star * &tau_dot + &m.G_star * &Q_dot;
-        let r = &f.P * (Theta - &Q) - &params.w_task[k - 1];
+        let r = predicted_task_wrench(f, &(&m.C * (Theta - &Q))) - &params.w_task[k - 1];
         push_weighted(&mut R, &r, &f.task_weight(&cost.task, k), dt);
         if let Some(tw) = &cost.task_rate {
-            let r1 = &f.P * (&Theta_dot - &Q_dot) - &params.w_task_dot[k - 1];
+            let r1 = predicted_task_wrench(f, &(&m.C * (&Theta_dot - &Q_dot)))
+                - &params.w_task_dot[k - 1];
             push_weighted(&mut R, &r1, &f.task_weight(tw, k), dt);
         }
         if let Some(tw) = &cost.task_accel {
-            let r2 = &f.P * (&Theta_ddot - &Q_ddot) - &params.w_task_ddot[k - 1];
+            let r2 = predicted_task_wrench(f, &(&m.C * (&Theta_ddot - &Q_ddot)))
+                - &params.w_task_ddot[k - 1];
             push_weighted(&mut R, &r2, &f.task_weight(tw, k), dt);
         }
         let all = |v: f64| DVector::from_element(n, v);

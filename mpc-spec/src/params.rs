@@ -28,8 +28,13 @@ pub struct TickParams {
     pub q_dddot: Vec<DVector<f64>>,
     /// J_C,i,u (w x n_b) per contact.
     pub J_u: Vec<DMatrix<f64>>,
-    /// J_C,i,l (w x w) per contact.
+    /// J_C,i,l (w x w) per contact, with the hip held still: it depends on the contact's own
+    /// joints only.
     pub J_l: Vec<DMatrix<f64>>,
+    /// J_x,l (n_b x n): the base velocity (CoM, hip orientation) that joint velocities
+    /// produce with the hip held still. In those base coordinates it couples every contact
+    /// to every joint: J_C,i = [J_u, J_l[:, I_i] - J_u J_x,l] (docs "Contact wrenches and P").
+    pub J_xl: DMatrix<f64>,
     /// W_T,k (n_b + w n_c), k = 1..N (eq. 8).
     pub w_task: Vec<DVector<f64>>,
     pub w_task_dot: Vec<DVector<f64>>,
@@ -91,6 +96,27 @@ impl TickParams {
                                 format!("must be finite, got {}", m[(r, c)]),
                             ));
                         }
+                    }
+                }
+            }
+        }
+        if self.J_xl.shape() != (nb, n) {
+            e.push(FieldError::new(
+                "J_xl",
+                format!(
+                    "is {}x{}, expected {nb}x{n} (base_dofs x joints)",
+                    self.J_xl.nrows(),
+                    self.J_xl.ncols()
+                ),
+            ));
+        } else {
+            for r in 0..nb {
+                for c in 0..n {
+                    if !self.J_xl[(r, c)].is_finite() {
+                        e.push(FieldError::new(
+                            format!("J_xl[{r}][{c}]"),
+                            format!("must be finite, got {}", self.J_xl[(r, c)]),
+                        ));
                     }
                 }
             }

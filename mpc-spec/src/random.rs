@@ -363,8 +363,19 @@ pub fn random_params<R: Rng + ?Sized>(
         w_task_ddot.push(c);
     }
 
+    // Coupling of the base coordinates to the joints (J_x,l): a joint moves the CoM by the
+    // mass it carries (a shank and foot, ~10 % of the robot) times its lever arm (~0.3 m);
+    // it does not turn the hip.
+    let J_xl = DMatrix::from_fn(
+        nb,
+        n,
+        |r, _| {
+            if is_force(nb, r) { sym(rng, 0.03) } else { 0.0 }
+        },
+    );
+
     // Joint torques at t_0: the supporting feet share the weight (W_C = the ground's
-    // wrench, tau = -J_l' W_C, eq. 10), within the spring torque limits.
+    // wrench); their joints hold it, tau = -J_C,l' W_C (eq. 10, coupled through J_x,l).
     let supporting: Vec<usize> = (0..nc)
         .filter(|&i| N == 0 || modes[0][i] == ContactMode::Balancing)
         .collect();
@@ -373,6 +384,7 @@ pub fn random_params<R: Rng + ?Sized>(
         .iter()
         .map(|j| sym(rng, 0.2 * j.spring_torque_max))
         .collect();
+    let mut tau_stat = DVector::zeros(n);
     for &i in &supporting {
         let share = mg / supporting.len() as f64 * uniform(rng, 0.7, 1.3);
         let W = DVector::from_fn(w, |j, _| {
@@ -384,10 +396,19 @@ pub fn random_params<R: Rng + ?Sized>(
                 sym(rng, 0.01 * share)
             }
         });
-        let tau = -(legs[i].J_l.transpose() * W);
+        let mut J_C = -(&legs[i].J_u * &J_xl);
         for (r, name) in spec.contacts[i].joints.iter().enumerate() {
             if let Some(j) = joint_index(name) {
-                tau_hat[j] = tau[r];
+                let col = J_C.column(j) + legs[i].J_l.column(r);
+                J_C.set_column(j, &col);
+            }
+        }
+        tau_stat -= J_C.transpose() * W;
+    }
+    for &i in &supporting {
+        for name in &spec.contacts[i].joints {
+            if let Some(j) = joint_index(name) {
+                tau_hat[j] = tau_stat[j];
             }
         }
     }
@@ -432,6 +453,7 @@ pub fn random_params<R: Rng + ?Sized>(
         q_dddot,
         J_u: legs.iter().map(|l| l.J_u.clone()).collect(),
         J_l: legs.into_iter().map(|l| l.J_l).collect(),
+        J_xl,
         w_task,
         w_task_dot,
         w_task_ddot,

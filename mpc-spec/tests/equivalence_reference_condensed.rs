@@ -52,6 +52,9 @@ struct Worst {
     unpolished: usize,
     /// One side ended at reduced accuracy and could not be polished (see `compare`).
     reference_inexact: usize,
+    /// Solved instances where the reference's polished plan is short of the optimum that
+    /// the condensed QP reaches (see `compare`).
+    reference_suboptimal: usize,
     /// Solved instances whose plans agree to PLAN_TOL_STRICT.
     strict: usize,
     /// Largest 1/2 d'Hd / |J| of the plan difference d (the objective excess it causes).
@@ -138,8 +141,19 @@ fn compare(spec: &Spec, p: &TickParams, worst: &mut Worst, label: &str) {
     let plan_c = c.x.rows(0, qp.n_plan).into_owned();
     let scale = 1.0 + r.plan.abs().max();
     let dplan = (&plan_c - &r.plan).abs().max() / scale;
+    let x_r = DVector::from_iterator(qp.H.nrows(), r.plan.iter().chain(r.slacks.iter()).copied());
+    let d = &x_r - &c.x;
+    let energy = 0.5 * d.dot(&(&qp.H * &d)) / r.objective.abs().max(1e-12);
+    // When the reference's polish lands short of the optimum, the plan difference is the
+    // condensed solution's step to it: at an optimum x*, J(x) - J(x*) >= 1/2 d'Hd. So a
+    // reference objective above the condensed one by at least that energy identifies the
+    // reference as the inexact side ("explained").
+    let gap = (r.objective - c.objective) / r.objective.abs().max(1e-12);
+    let explained = gap > 0.0 && energy <= 1.01 * gap + 1e-12;
+    // A difference that costs less than 1e-12 of J lies along directions the problem does
+    // not determine at that precision (e.g. J ~ 1e10 from a far-violated soft row).
     assert!(
-        dplan < PLAN_TOL,
+        dplan < PLAN_TOL || energy < 1e-12 || explained,
         "{label}: plans differ by {dplan:e} (scaled); objectives {} {} ({:?} {} it {}, {:?} {} it {})",
         r.objective,
         c.objective,
@@ -151,12 +165,22 @@ fn compare(spec: &Spec, p: &TickParams, worst: &mut Worst, label: &str) {
         c.polished
     );
     worst.strict += usize::from(dplan < PLAN_TOL_STRICT);
-    let x_r = DVector::from_iterator(qp.H.nrows(), r.plan.iter().chain(r.slacks.iter()).copied());
-    let d = &x_r - &c.x;
-    let energy = 0.5 * d.dot(&(&qp.H * &d)) / r.objective.abs().max(1e-12);
+    if explained && gap > OBJ_TOL {
+        let hard_c = hard_violation(spec, p, &plan_c);
+        assert!(
+            gap < 1e-5 && hard_c < HARD_TOL,
+            "{label}: reference short of the optimum by {gap:e} (condensed hard {hard_c:e})"
+        );
+        worst.reference_suboptimal += 1;
+        return;
+    }
     assert!(
-        energy < 1e-9,
-        "{label}: plan difference costs {energy:e} of J"
+        energy < 1e-9 || explained,
+        "{label}: plan difference costs {energy:e} of J (objectives {} {}, polished {} {}, plan diff {dplan:e})",
+        r.objective,
+        c.objective,
+        r.polished,
+        c.polished
     );
     worst.energy = worst.energy.max(energy);
     let dobj = (r.objective - c.objective).abs() / r.objective.abs().max(1e-12);
@@ -217,6 +241,7 @@ fn reference_and_condensed_agree_on_random_instances() {
         total.unpolished += worst.unpolished;
         total.reference_inexact += worst.reference_inexact;
         total.strict += worst.strict;
+        total.reference_suboptimal += worst.reference_suboptimal;
         total.energy = total.energy.max(worst.energy);
     }
     eprintln!("all: {total:?}");
@@ -224,6 +249,10 @@ fn reference_and_condensed_agree_on_random_instances() {
     assert!(
         total.reference_inexact * 10 <= total.solved,
         "too many unpolished solves: {total:?}"
+    );
+    assert!(
+        total.reference_suboptimal * 20 <= total.solved,
+        "too many suboptimal reference solves: {total:?}"
     );
     // Most exact pairs also meet the strict plan tolerance; the rest differ only along
     // directions the objective barely sees (checked by `energy` above).

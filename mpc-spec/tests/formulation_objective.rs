@@ -53,21 +53,37 @@ fn P_with_zero_damping_is_the_inverse_transpose() {
             let Q = p.Q(1);
             let tau_hat = &model.C * (&Theta - &Q);
             let W_T = &f.P * (&Theta - &Q);
-            let (w, nb) = (spec.wrench_dim, spec.base_dofs);
-            let mut base = DVector::zeros(nb);
+            let (w, nb, nc) = (spec.wrench_dim, spec.base_dofs, spec.n_contacts());
+            // J_C,l: each contact's rows see every joint through the base coordinates
+            // (J_C,i,u J_x,l) and their own joints through J_l (eq. 2, 10), built here
+            // entry by entry.
+            let mut J_C = DMatrix::zeros(w * nc, n);
             for (i, c) in spec.contacts.iter().enumerate() {
-                let idx: Vec<usize> = c
-                    .joints
-                    .iter()
-                    .map(|name| spec.joints.iter().position(|j| &j.name == name).unwrap())
-                    .collect();
-                let th = DVector::from_iterator(w, idx.iter().map(|&j| tau_hat[j]));
-                // J_l' W_C = -tau_hat (link statics, eq. 10), solved independently.
-                let W_C = p.J_l[i].transpose().lu().solve(&(-&th)).unwrap();
+                for r in 0..w {
+                    for j in 0..n {
+                        J_C[(i * w + r, j)] = -(0..nb)
+                            .map(|b| p.J_u[i][(r, b)] * p.J_xl[(b, j)])
+                            .sum::<f64>();
+                    }
+                    for (k, name) in c.joints.iter().enumerate() {
+                        let j = spec.joints.iter().position(|jt| &jt.name == name).unwrap();
+                        J_C[(i * w + r, j)] += p.J_l[i][(r, k)];
+                    }
+                }
+            }
+            assert!(
+                p.J_xl.abs().max() > 1e-3,
+                "the instances must exercise the coupling"
+            );
+            // J_C,l' W_C = -tau_hat (link statics, eq. 10), solved independently.
+            let W_C = J_C.transpose().lu().solve(&(-&tau_hat)).unwrap();
+            let mut base = DVector::zeros(nb);
+            for i in 0..nc {
+                let Wi = W_C.rows(i * w, w);
                 let got = W_T.rows(nb + i * w, w);
-                let err = (got - &W_C).abs().max() / (1.0 + W_C.abs().max());
+                let err = (got - Wi).abs().max() / (1.0 + Wi.abs().max());
                 assert!(err < 1e-9, "contact {i}: W_C off by {err:e}");
-                base += p.J_u[i].transpose() * &W_C;
+                base += p.J_u[i].transpose() * Wi;
             }
             let err = (W_T.rows(0, nb) - &base).abs().max() / (1.0 + base.abs().max());
             assert!(err < 1e-9, "base rows off by {err:e}");

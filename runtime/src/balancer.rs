@@ -146,6 +146,10 @@ pub struct ContactKinematics {
     /// J_C,i,l (3 x 3, row-major): the contact's joint columns (in the CoM coordinates) in
     /// its joint order.
     pub J_l: [f64; 9],
+    /// The same columns with the hip held still instead of the CoM: the per-leg Jacobian,
+    /// which depends on the contact's own joints only (the MPC's J_C,i,l, Sec. VI).
+    /// J_l = J_l_hip - J_u J_x,l[:, own joints] ([`Balancer::base_joint_jacobian`]).
+    pub J_l_hip: [f64; 9],
     /// All joint columns (3 x n_joints, row-major): tau_d = -J_q^T W_C,i also covers
     /// joints outside the contact's list.
     pub J_q: Vec<f64>,
@@ -159,6 +163,7 @@ impl ContactKinematics {
         Self {
             J_u: [0.0; 9],
             J_l: [0.0; 9],
+            J_l_hip: [0.0; 9],
             J_q: vec![0.0; 3 * n_joints],
             pose: [0.0; 3],
             twist: [0.0; 3],
@@ -264,6 +269,7 @@ impl Balancer {
             }
             for b in 0..3 {
                 out.J_l[a * 3 + b] = out.J_q[a * nj + joints[b]];
+                out.J_l_hip[a * 3 + b] = buf.j3[(a, 3 + joints[b])];
             }
         }
         let pose = state.frame_pose(frame)?;
@@ -274,6 +280,36 @@ impl Balancer {
         ];
         let t = state.frame_velocity(frame, JacobianFrame::World)?;
         out.twist = [t.linear.x, t.linear.z, t.angular.y];
+        Ok(())
+    }
+
+    /// J_x,l (3 x n_joints, row-major): the velocity of the base coordinates (x_c, z_c,
+    /// pitch) per joint velocity with the hip held still. The CoM moves, the hip does not
+    /// turn, so the pitch row is zero. It is what couples every contact to every joint in
+    /// CoM coordinates (J_q = J_hip - J_u J_x,l).
+    pub fn base_joint_jacobian(
+        state: &RobotState,
+        buf: &mut JacobianBuffers,
+        out: &mut [f64],
+    ) -> Result<(), BalancerError> {
+        let model = state.model();
+        if model.base_kind() != BaseKind::Planar {
+            return Err(BalancerError::NotPlanar);
+        }
+        let nj = model.n_joints();
+        if out.len() != 3 * nj {
+            return Err(BalancerError::Length {
+                what: "J_xl",
+                got: out.len(),
+                expected: 3 * nj,
+            });
+        }
+        state.com_jacobian(&mut buf.com)?;
+        for j in 0..nj {
+            out[j] = buf.com[(0, 3 + j)];
+            out[nj + j] = buf.com[(2, 3 + j)];
+            out[2 * nj + j] = 0.0;
+        }
         Ok(())
     }
 

@@ -34,9 +34,11 @@
 //!   contact.
 
 mod extrapolation;
+mod standing;
 mod timing;
 
 pub use extrapolation::{Extrapolation, expm3};
+pub use standing::StandingMotion;
 pub use timing::{TickTimer, TimingStats};
 
 use crate::balancer::{
@@ -299,8 +301,6 @@ struct Predictive<P> {
     has_plan: bool,
     /// Ticks since the last solved plan.
     shift: usize,
-    /// X of [`standing_joint_map`] per contact (None: not balancing now).
-    X: Vec<Option<[f64; 9]>>,
 }
 
 #[derive(Debug)]
@@ -326,6 +326,8 @@ pub struct Controller<const NJ: usize, P: PredictiveSolver = NoPredictive> {
     foot_wrenches: Vec<[f64; 3]>,
     modes: Vec<ContactMode>,
     J_u: Vec<f64>,
+    /// J_x,l of [`Balancer::base_joint_jacobian`] (3 x NJ).
+    J_xl: Vec<f64>,
     W_T: Vec<f64>,
     W_C: Vec<f64>,
     /// tau_d of the last successful distribution.
@@ -402,7 +404,6 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
             plan_tau_d_ddot: vec![0.0; len],
             has_plan: false,
             shift: 0,
-            X: vec![None; cfg.contacts.len()],
         }));
         Self::build(model, cfg, engine)
     }
@@ -485,6 +486,7 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
             foot_wrenches: vec![[0.0; 3]; nc],
             modes: vec![ContactMode::Balancing; nc],
             J_u: vec![0.0; 9 * nc],
+            J_xl: vec![0.0; 3 * NJ],
             W_T: vec![0.0; 3 + 3 * nc],
             W_C: vec![0.0; 3 * nc],
             tau_d: [0.0; NJ],
@@ -615,10 +617,13 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
             self.modes[i] = foot.mode;
             self.foot_wrenches[i] = self.balancer.foot_wrench(i, &self.kin[i], &foot.goal);
             self.J_u[9 * i..9 * i + 9].copy_from_slice(&self.kin[i].J_u);
-            if foot.mode == ContactMode::Balancing && det3(&self.kin[i].J_l).abs() < SINGULAR_DET {
+            if foot.mode == ContactMode::Balancing
+                && det3(&self.kin[i].J_l_hip).abs() < SINGULAR_DET
+            {
                 singular = true;
             }
         }
+        Balancer::base_joint_jacobian(&self.state, &mut self.jac, &mut self.J_xl)?;
         let task = self.balancer.com_task(&self.state, &reference.balance)?;
         self.balancer
             .task_wrench(&task, &self.foot_wrenches, &self.modes, &mut self.W_T)?;
@@ -664,6 +669,7 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                     reference,
                     gains: &self.cfg.balancer,
                     kin: &self.kin,
+                    J_xl: &self.J_xl,
                     contact_joints: &self.contact_joints,
                     foot_wrenches: &self.foot_wrenches,
                     modes: &self.modes,
@@ -749,45 +755,6 @@ fn det3(m: &[f64; 9]) -> f64 {
         + m[2] * (m[3] * m[7] - m[4] * m[6])
 }
 
-/// Inverse of a 3 x 3 matrix (row-major) by cofactors; `None` if |det| is tiny.
-fn inv3(m: &[f64; 9]) -> Option<[f64; 9]> {
-    let d = det3(m);
-    if d.abs() <= 1e-300 || !d.is_finite() {
-        return None;
-    }
-    let c = [
-        m[4] * m[8] - m[5] * m[7],
-        m[2] * m[7] - m[1] * m[8],
-        m[1] * m[5] - m[2] * m[4],
-        m[5] * m[6] - m[3] * m[8],
-        m[0] * m[8] - m[2] * m[6],
-        m[2] * m[3] - m[0] * m[5],
-        m[3] * m[7] - m[4] * m[6],
-        m[1] * m[6] - m[0] * m[7],
-        m[0] * m[4] - m[1] * m[3],
-    ];
-    Some(core::array::from_fn(|k| c[k] / d))
-}
-
-/// X = -(J_l^T J_l + lambda^2 I)^-1 J_l^T J_u: joint velocities of a standing contact per
-/// base velocity, with the damped inverse of Sec. VI.A.
-pub fn standing_joint_map(J_l: &[f64; 9], J_u: &[f64; 9], lambda: f64) -> Option<[f64; 9]> {
-    let mut A = [0.0; 9];
-    let mut B = [0.0; 9];
-    for r in 0..3 {
-        for c in 0..3 {
-            A[r * 3 + c] = (0..3).map(|k| J_l[k * 3 + r] * J_l[k * 3 + c]).sum::<f64>()
-                + if r == c { lambda * lambda } else { 0.0 };
-            B[r * 3 + c] = (0..3).map(|k| J_l[k * 3 + r] * J_u[k * 3 + c]).sum::<f64>();
-        }
-    }
-    let Ai = inv3(&A)?;
-    Some(core::array::from_fn(|k| {
-        let (r, c) = (k / 3, k % 3);
-        -(0..3).map(|j| Ai[r * 3 + j] * B[j * 3 + c]).sum::<f64>()
-    }))
-}
-
 /// What the predictive path reads from the tick.
 struct PredictiveInputs<'a, const NJ: usize> {
     meas: &'a Measurement<NJ>,
@@ -795,6 +762,7 @@ struct PredictiveInputs<'a, const NJ: usize> {
     reference: &'a Reference<'a>,
     gains: &'a BalancerGains,
     kin: &'a [ContactKinematics],
+    J_xl: &'a [f64],
     contact_joints: &'a [[usize; 3]],
     foot_wrenches: &'a [[f64; 3]],
     modes: &'a [ContactMode],
@@ -826,21 +794,14 @@ impl<P: PredictiveSolver> Predictive<P> {
         let task = inp.task;
         self.extrapolation
             .run(&task.e, &task.e_dot, &task.Lambda, inp.gains, &[0.0; 3]);
-        for (i, x) in self.X.iter_mut().enumerate() {
-            *x = None;
-            if inp.modes[i] == ContactMode::Balancing {
-                let k = &inp.kin[i];
-                *x = Some(
-                    standing_joint_map(&k.J_l, &k.J_u, inp.damping)
-                        .ok_or(TickErrorKind::NonFiniteOutput)?,
-                );
-            }
-        }
+        let standing =
+            StandingMotion::<NJ>::new(inp.kin, inp.modes, inp.contact_joints, inp.damping)
+                .ok_or(TickErrorKind::NonFiniteOutput)?;
         fill_params(
             &mut self.solver.params_mut(),
             inp,
             &self.extrapolation,
-            &self.X,
+            &standing,
             d,
         )?;
         let report = self.solver.solve();
@@ -912,10 +873,11 @@ impl<P: PredictiveSolver> Predictive<P> {
 /// * CoM coordinates x = (x_c, z_c, pitch): desired motion with constant acceleration plus
 ///   the predicted error, delta_k = v_d t + a_d t^2 / 2 + e_k - e_0, velocity
 ///   v_d + a_d t + e_dot_k, and so on.
-/// * Joints of contacts balancing now keep their sole still (J_u x_dot + J_l q_dot = 0):
-///   q_k = q_0 + X delta_k, q_dot = X x_dot_k, ... with X from [`standing_joint_map`] (J held
-///   constant, P constant as in Sec. VII.A). Other joints move on with their measured
+/// * Joints of contacts balancing now keep their soles still ([`StandingMotion`], J held
+///   constant, P constant as in Sec. VII.A); other joints move on with their measured
 ///   velocity. Stage 0 is the measurement (q, q_dot).
+/// * J_C,i,l is the hip-held per-leg Jacobian and J_x,l the coupling (the formulation's
+///   tau_x = J_x,l' W_T,base restores the CoM-coordinate statics tau = -J_q' W_C).
 /// * W_T: base rows from the predicted W_x,d (m g_0 and W_ff held), derivatives from the
 ///   error ODE; contact rows W_C,i,d held (foot impedances neglected, Sec. VII.A) for
 ///   contacts in interaction mode at that stage, else 0; their derivatives 0.
@@ -923,7 +885,7 @@ fn fill_params<const NJ: usize>(
     p: &mut ParamsMut<'_>,
     inp: &PredictiveInputs<'_, NJ>,
     ex: &Extrapolation,
-    X: &[Option<[f64; 9]>],
+    standing: &StandingMotion<NJ>,
     d: MpcDims,
 ) -> Result<(), TickErrorKind> {
     let (N, n, nc) = (d.steps, NJ, d.contacts);
@@ -937,6 +899,8 @@ fn fill_params<const NJ: usize>(
         (p.q_dddot.len(), (N + 1) * n),
         (p.J_u.len(), nc * 9),
         (p.J_l.len(), nc * 9),
+        (p.J_xl.len(), 3 * n),
+        (inp.J_xl.len(), 3 * n),
         (p.w_task.len(), N * td),
         (p.w_task_dot.len(), N * td),
         (p.w_task_ddot.len(), N * td),
@@ -956,8 +920,9 @@ fn fill_params<const NJ: usize>(
     p.tau_prev.copy_from_slice(inp.tau_prev);
     for i in 0..nc {
         p.J_u[9 * i..9 * i + 9].copy_from_slice(&inp.kin[i].J_u);
-        p.J_l[9 * i..9 * i + 9].copy_from_slice(&inp.kin[i].J_l);
+        p.J_l[9 * i..9 * i + 9].copy_from_slice(&inp.kin[i].J_l_hip);
     }
+    p.J_xl.copy_from_slice(inp.J_xl);
     let a_d = [b.com_acc[0], b.com_acc[1], b.pitch_acc];
     let v_d = [b.com_vel[0], b.com_vel[1], b.pitch_rate];
     for k in 0..=N {
@@ -969,23 +934,20 @@ fn fill_params<const NJ: usize>(
         let acc: [f64; 3] = core::array::from_fn(|a| a_d[a] + ex.e_ddot[k][a]);
         let jerk = ex.e_dddot[k];
         let row = k * n;
+        let drift: [f64; NJ] = core::array::from_fn(|j| m.q_dot[j] * t);
+        let (kin, modes) = (inp.kin, inp.modes);
+        let dq = standing.joint_motion(kin, modes, &delta, &drift);
+        let q_dot = standing.joint_motion(kin, modes, &vel, &m.q_dot);
+        let q_ddot = standing.joint_motion(kin, modes, &acc, &[0.0; NJ]);
+        let q_dddot = standing.joint_motion(kin, modes, &jerk, &[0.0; NJ]);
         for j in 0..n {
-            p.q[row + j] = m.q[j] + m.q_dot[j] * t;
-            p.q_dot[row + j] = m.q_dot[j];
-            p.q_ddot[row + j] = 0.0;
-            p.q_dddot[row + j] = 0.0;
-        }
-        for (Xi, joints) in X.iter().zip(inp.contact_joints) {
-            let Some(Xi) = Xi else { continue };
-            for (a, &j) in joints.iter().enumerate() {
-                let x = |v: &[f64; 3]| (0..3).map(|c| Xi[a * 3 + c] * v[c]).sum::<f64>();
-                p.q_ddot[row + j] = x(&acc);
-                p.q_dddot[row + j] = x(&jerk);
-                if k > 0 {
-                    p.q[row + j] = m.q[j] + x(&delta);
-                    p.q_dot[row + j] = x(&vel);
-                }
-            }
+            (p.q[row + j], p.q_dot[row + j]) = if k == 0 {
+                (m.q[j], m.q_dot[j])
+            } else {
+                (m.q[j] + dq[j], q_dot[j])
+            };
+            p.q_ddot[row + j] = q_ddot[j];
+            p.q_dddot[row + j] = q_dddot[j];
         }
         if k == 0 {
             continue;

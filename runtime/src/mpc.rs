@@ -60,8 +60,11 @@ pub struct ParamsMut<'a> {
     pub q_dddot: &'a mut [f64],
     /// J_C,i,u (n_c x w x n_b).
     pub J_u: &'a mut [f64],
-    /// J_C,i,l (n_c x w x w), columns in the contact's joint order.
+    /// J_C,i,l (n_c x w x w), columns in the contact's joint order, with the hip held
+    /// still (the contact's own joints only).
     pub J_l: &'a mut [f64],
+    /// J_x,l (n_b x n): base velocity per joint velocity with the hip held still.
+    pub J_xl: &'a mut [f64],
     /// W_T at stages 1..N (N x task_dim).
     pub w_task: &'a mut [f64],
     /// dW_T/dt at stages 1..N.

@@ -167,6 +167,7 @@ fn parameters_follow_the_layout_and_the_extrapolation() {
         wd,
         wdd,
         tau_prev,
+        J_xl,
     ] = &m.p;
     assert_eq!(theta.as_slice(), &meas.theta);
     assert_eq!(theta_dot.as_slice(), &meas.theta_dot);
@@ -177,8 +178,28 @@ fn parameters_follow_the_layout_and_the_extrapolation() {
     let kin = c.contact_kinematics();
     for i in 0..2 {
         assert_eq!(&J_u[9 * i..9 * i + 9], &kin[i].J_u);
-        assert_eq!(&J_l[9 * i..9 * i + 9], &kin[i].J_l);
+        assert_eq!(&J_l[9 * i..9 * i + 9], &kin[i].J_l_hip);
     }
+    // The CoM-coordinate Jacobian is the hip-held one minus the coupling through the base:
+    // J_q = J_hip - J_u J_x,l, with J_hip zero outside the contact's own joints.
+    for (i, k) in kin.iter().enumerate() {
+        let own = [3 * i, 3 * i + 1, 3 * i + 2];
+        for a in 0..3 {
+            for j in 0..NJ {
+                let hip = own
+                    .iter()
+                    .position(|&o| o == j)
+                    .map_or(0.0, |b| k.J_l_hip[a * 3 + b]);
+                let coupled: f64 = (0..3).map(|b| k.J_u[a * 3 + b] * J_xl[b * NJ + j]).sum();
+                assert!(
+                    (k.J_q[a * NJ + j] - (hip - coupled)).abs() < 1e-12,
+                    "contact {i} row {a} joint {j}"
+                );
+            }
+        }
+    }
+    assert!(J_xl[..2 * NJ].iter().any(|v| v.abs() > 1e-3));
+    assert!(J_xl[2 * NJ..].iter().all(|&v| v == 0.0));
 
     // The base rows of W_T follow the analytic error dynamics; the contact rows hold the
     // foot wrench where the schedule says interaction.
@@ -265,19 +286,18 @@ fn parameters_follow_the_layout_and_the_extrapolation() {
         }
         let (nu_b, nu_b_dot) = (c_dot, c_ddot);
         for i in 0..2 {
-            let joints = [3 * i, 3 * i + 1, 3 * i + 2];
             for a in 0..3 {
                 let base: f64 = (0..3).map(|b| kin[i].J_u[a * 3 + b] * nu_b[b]).sum();
-                let legs: f64 = (0..3)
-                    .map(|b| kin[i].J_l[a * 3 + b] * q_dot[k * NJ + joints[b]])
+                let legs: f64 = (0..NJ)
+                    .map(|j| kin[i].J_q[a * NJ + j] * q_dot[k * NJ + j])
                     .sum();
                 assert!(
                     (base + legs).abs() < 1e-6 * (1.0 + base.abs()),
                     "stage {k} contact {i} row {a}"
                 );
                 let base: f64 = (0..3).map(|b| kin[i].J_u[a * 3 + b] * nu_b_dot[b]).sum();
-                let legs: f64 = (0..3)
-                    .map(|b| kin[i].J_l[a * 3 + b] * q_ddot[k * NJ + joints[b]])
+                let legs: f64 = (0..NJ)
+                    .map(|j| kin[i].J_q[a * NJ + j] * q_ddot[k * NJ + j])
                     .sum();
                 assert!(
                     (base + legs).abs() < 1e-6 * (1.0 + base.abs()),

@@ -2,8 +2,9 @@
 //! A_eq x = b_eq (ZeroCone) and A_in x <= b_in (NonnegativeCone on b_in - A_in x).
 //!
 //! The interior-point solution is then polished: with the active set read off the
-//! complementarity pairs, the equality-constrained QP on that set is solved exactly (dense
-//! KKT system) and kept if it is primal and dual feasible. The plans of these problems are
+//! complementarity pairs, the equality-constrained QP on that set is solved (clarabel with
+//! near-zero regularization, then Newton corrections on the exact KKT residual) and kept if
+//! it is primal and dual feasible. The plans of these problems are
 //! weakly determined in some directions (the Hessian's smallest eigenvalues are the small
 //! regularization weights), so the interior-point iterate alone is accurate in the
 //! objective but not to 1e-6 in the plan.
@@ -50,6 +51,9 @@ fn csc(m: usize, n: usize, t: &[(usize, usize, f64)]) -> CscMatrix<f64> {
         t.iter().map(|e| e.2).collect(),
     )
 }
+
+/// Bound on the Newton corrections of an equality-constrained solve.
+const REFINE_ROUNDS: usize = 3;
 
 /// Bound on the working-set changes of the polish.
 const POLISH_ROUNDS: usize = 60;
@@ -100,6 +104,10 @@ impl SparseQp {
     }
 
     fn ipm_with(&self, exact: bool, tol: f64) -> Result<Ipm, String> {
+        self.ipm_settings(exact, tol, true)
+    }
+
+    fn ipm_settings(&self, exact: bool, tol: f64, equilibrate: bool) -> Result<Ipm, String> {
         let n = self.n;
         let (m_eq, m_in) = (self.b_eq.len(), self.b_in.len());
         let P = csc(n, n, &self.P);
@@ -116,6 +124,7 @@ impl SparseQp {
         }
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
+            .equilibrate_enable(equilibrate)
             .max_iter(200)
             .tol_gap_abs(tol)
             .tol_gap_rel(tol)
@@ -139,6 +148,62 @@ impl SparseQp {
             y: sol.z[..m_eq].to_vec(),
             iterations: sol.iterations,
         })
+    }
+
+    /// x and the equality multipliers y of an equality-only QP, with `refine` improved by Newton steps on
+    /// the KKT residual (P x + q + A' y, A x - b): the interior-point solve alone carries
+    /// the conditioning error of the flat directions into x.
+    fn solve_equality(&self, refine: bool) -> Option<(Vec<f64>, Vec<f64>)> {
+        let res = self.ipm(true).ok()?;
+        if res.status != SolverStatus::Solved {
+            return None;
+        }
+        let (mut x, mut y) = (res.x, res.y);
+        let mut last = f64::INFINITY;
+        for _ in 0..if refine { REFINE_ROUNDS } else { 0 } {
+            let (rd, rp) = self.kkt_residual(&x, &y);
+            let size = rd.iter().chain(&rp).fold(0.0f64, |m, v| m.max(v.abs()));
+            if size == 0.0 || size >= 0.5 * last {
+                break;
+            }
+            last = size;
+            let step = SparseQp {
+                q: rd,
+                b_eq: rp.iter().map(|v| -v).collect(),
+                ..self.clone()
+            };
+            let Ok(d) = step.ipm(true) else { break };
+            if d.status != SolverStatus::Solved {
+                break;
+            }
+            let (xn, yn): (Vec<f64>, Vec<f64>) = (
+                x.iter().zip(&d.x).map(|(a, b)| a + b).collect(),
+                y.iter().zip(&d.y).map(|(a, b)| a + b).collect(),
+            );
+            let (rdn, rpn) = self.kkt_residual(&xn, &yn);
+            if rdn.iter().chain(&rpn).fold(0.0f64, |m, v| m.max(v.abs())) >= size {
+                break;
+            }
+            (x, y) = (xn, yn);
+        }
+        Some((x, y))
+    }
+
+    /// (P x + q + A_eq' y, A_eq x - b_eq) with P from its upper triangle.
+    fn kkt_residual(&self, x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let mut rd = self.q.clone();
+        for &(i, j, v) in &self.P {
+            rd[i] += v * x[j];
+            if i != j {
+                rd[j] += v * x[i];
+            }
+        }
+        let mut rp: Vec<f64> = self.b_eq.iter().map(|b| -b).collect();
+        for &(r, c, v) in &self.A_eq {
+            rd[c] += v * y[r];
+            rp[r] += v * x[c];
+        }
+        (rd, rp)
     }
 
     /// Solves with tight tolerances (1e-10 on gap and feasibility), verbose off, then
@@ -165,6 +230,18 @@ impl SparseQp {
                 ipm = loose;
             }
         }
+        if matches!(
+            ipm.status,
+            SolverStatus::InsufficientProgress | SolverStatus::MaxIterations
+        ) {
+            // Still stalled: no equilibration (it can amplify the 1e10 spread of the
+            // weights), then the polish decides.
+            if let Ok(plain) = self.ipm_settings(false, 1e-8, false)
+                && plain.status != ipm.status
+            {
+                ipm = plain;
+            }
+        }
         let status = match ipm.status {
             SolverStatus::Solved => SolveStatus::Solved,
             SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
@@ -176,11 +253,16 @@ impl SparseQp {
         let mut x = ipm.x.clone();
         let mut polished = false;
         let mut status = status;
-        if status.is_solved()
+        let stalled = matches!(
+            ipm.status,
+            SolverStatus::InsufficientProgress | SolverStatus::MaxIterations
+        );
+        if (status.is_solved() || stalled)
             && let Some(p) = self.polish(&ipm.s, &ipm.z)
         {
-            // The polished point satisfies the KKT conditions exactly: solved, even when
-            // the interior-point iterate only reached the reduced tolerances.
+            // The polished point satisfies the KKT conditions (primal and dual feasible on
+            // its working set): a certificate of optimality, even when the interior-point
+            // iterate only reached the reduced tolerances or stalled near the optimum.
             x = p;
             polished = true;
             status = SolveStatus::Solved;
@@ -216,6 +298,8 @@ impl SparseQp {
             row_norm[r] = row_norm[r].max(v.abs());
         }
         let mut active: Vec<bool> = (0..m_in).map(|i| dual[i] > slack[i]).collect();
+        // The Newton corrections are paid only once a working set looks final.
+        let mut refine = false;
         for _ in 0..rounds {
             let rows: Vec<usize> = (0..m_in).filter(|&i| active[i]).collect();
             let mut index = vec![usize::MAX; m_in];
@@ -236,18 +320,14 @@ impl SparseQp {
                 }
             }
             eq.b_eq.extend(rows.iter().map(|&i| self.b_in[i]));
-            let res = eq.ipm(true).ok()?;
-            if res.status != SolverStatus::Solved {
-                return None;
-            }
-            let x = res.x;
+            let (x, y) = eq.solve_equality(refine)?;
             let xmax = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             let mut Ax = vec![0.0; m_in];
             for &(r, c, v) in &self.A_in {
                 Ax[r] += v * x[c];
             }
             // Scale of the inequality multipliers (the dynamics' multipliers can be far larger).
-            let ymax = res.y[m_eq..].iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let ymax = y[m_eq..].iter().fold(1.0f64, |m, v| m.max(v.abs()));
             // Bulk: every violated row enters and every negative multiplier leaves. Else one
             // change per round: the most negative multiplier leaves, else the most violated
             // row enters.
@@ -265,7 +345,7 @@ impl SparseQp {
                         }
                     }
                 } else {
-                    let y = res.y[index[i]] / ymax;
+                    let y = y[index[i]] / ymax;
                     if y < -1e-9 {
                         changes.push(i);
                         if drop.is_none_or(|(_, w)| y < w) {
@@ -275,8 +355,13 @@ impl SparseQp {
                 }
             }
             if changes.is_empty() {
-                return Some(x);
+                if refine {
+                    return Some(x);
+                }
+                refine = true;
+                continue;
             }
+            refine = false;
             if bulk {
                 for i in changes {
                     active[i] = !active[i];

@@ -10,7 +10,7 @@ pub const N: usize = 10;
 /// (stage k of the plan of solve number s: tau_d = 10 s + k + 0.1 j).
 #[derive(Debug)]
 pub struct Mock {
-    pub p: [Vec<f64>; 12],
+    pub p: [Vec<f64>; 13],
     pub modes: Vec<ContactMode>,
     statuses: Vec<MpcStatus>,
     pub solves: usize,
@@ -35,6 +35,7 @@ impl Mock {
             N * td,
             N * td,
             n,
+            3 * n,
         ];
         Self {
             p: sizes.map(|s| vec![f64::NAN; s]),
@@ -77,6 +78,7 @@ impl PredictiveSolver for Mock {
             wd,
             wdd,
             tau_prev,
+            J_xl,
         ] = &mut self.p;
         ParamsMut {
             theta,
@@ -87,6 +89,7 @@ impl PredictiveSolver for Mock {
             q_dddot,
             J_u,
             J_l,
+            J_xl,
             w_task: w,
             w_task_dot: wd,
             w_task_ddot: wdd,
