@@ -1,0 +1,235 @@
+//! One control tick of every committed generated solver (parameters in, condensing, solve)
+//! beside the sparse reference formulation built and solved with clarabel
+//! (docs/formulation.md), on the same random instances.
+//!
+//! Instances: `SEQUENCES` random instances of `mpc_spec::random::seeded_params` (fixed seed),
+//! each followed by `TICKS` control ticks of `next_tick`. The measured set is ticks 1..=TICKS
+//! of every sequence, the same for all three measurements:
+//! - `warm`: the tick as on the robot, warm-started from the previous tick's working set;
+//! - `cold`: the same tick after `reset_warm_start`;
+//! - `reference`: `mpc_spec::reference::solve` (build + clarabel) on the same instance.
+//!
+//! "Parameters in" is the copy of the solver's fixed `Params` struct, as a runtime fills it;
+//! the allocating adapter `load_params` (dynamic `TickParams` to fixed arrays) is measured
+//! apart as `load_params`. Before criterion runs, a pass over the set prints the statuses,
+//! the kernel iterations and the largest plan difference to the reference.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::Criterion;
+use mpc_codegen::equivalence::{load_params, next_tick};
+use mpc_runtime::mpc::{MpcStatus, PredictiveSolver};
+use mpc_spec::Spec;
+use mpc_spec::params::TickParams;
+use mpc_spec::random::{InstanceOptions, seeded_params};
+
+/// Random starting instances per spec.
+const SEQUENCES: usize = 4;
+/// Warm ticks after each starting instance.
+const TICKS: usize = 8;
+/// Seed of the instance family.
+const SEED: u64 = 2024;
+/// Control period between two ticks of a sequence, s (the `equivalence` harness's).
+const CONTROL_DT: f64 = 1e-3;
+
+/// A committed generated solver, with access to its fixed-size parameter struct.
+trait Generated: PredictiveSolver + 'static {
+    type Params: Clone;
+    fn boxed() -> Box<Self>;
+    fn fixed_params(&mut self) -> &mut Self::Params;
+}
+
+macro_rules! generated {
+    ($($module:ident),*) => {$(
+        impl Generated for mpc_generated::$module::Solver {
+            type Params = mpc_generated::$module::Params;
+            fn boxed() -> Box<Self> {
+                Box::new(mpc_generated::$module::Solver::new().expect("solver"))
+            }
+            fn fixed_params(&mut self) -> &mut Self::Params {
+                &mut self.params
+            }
+        }
+    )*};
+}
+
+generated!(c_runner_sea, c_runner_vea, humanoid_3d);
+
+/// One tick sequence: the dynamic instances and the same as the solver's fixed parameters.
+struct Sequence<P> {
+    ticks: Vec<TickParams>,
+    fixed: Vec<P>,
+}
+
+fn sequences<S: Generated>(spec: &Spec, solver: &mut S) -> Vec<Sequence<S::Params>> {
+    (0..SEQUENCES)
+        .map(|index| {
+            let mut ticks = vec![seeded_params(
+                spec,
+                SEED,
+                index as u64,
+                &InstanceOptions::default(),
+            )];
+            for _ in 0..TICKS {
+                let next = next_tick(ticks.last().expect("non-empty"), CONTROL_DT);
+                ticks.push(next);
+            }
+            let fixed = ticks
+                .iter()
+                .map(|p| {
+                    assert!(load_params(solver, p), "parameter sizes match the solver");
+                    solver.fixed_params().clone()
+                })
+                .collect();
+            Sequence { ticks, fixed }
+        })
+        .collect()
+}
+
+/// Statuses, iterations and agreement with the reference over the measured set.
+fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequence<S::Params>]) {
+    let (mut warm_iters, mut cold_iters, mut count, mut solved) = (0, 0, 0, 0);
+    let mut max_diff: f64 = 0.0;
+    for seq in seqs {
+        solver.reset_warm_start();
+        solver.fixed_params().clone_from(&seq.fixed[0]);
+        solver.solve();
+        for (params, fixed) in seq.ticks.iter().zip(&seq.fixed).skip(1) {
+            solver.fixed_params().clone_from(fixed);
+            let warm = solver.solve();
+            warm_iters += warm.iterations;
+            let warm_plan = solver.plan().to_vec();
+            // The cold solve, then the warm state back for the next tick of the sequence.
+            solver.reset_warm_start();
+            let cold = solver.solve();
+            cold_iters += cold.iterations;
+            solver.solve();
+            let reference = mpc_spec::reference::solve(spec, params);
+            count += 1;
+            if warm.status == MpcStatus::Solved
+                && cold.status == MpcStatus::Solved
+                && reference.status.is_solved()
+            {
+                solved += 1;
+                let scale = 1.0 + reference.plan.amax();
+                for (a, b) in warm_plan.iter().zip(reference.plan.iter()) {
+                    max_diff = max_diff.max((a - b).abs() / scale);
+                }
+            } else {
+                eprintln!(
+                    "{name}: warm {:?}, cold {:?}, reference {}",
+                    warm.status,
+                    cold.status,
+                    reference.status.name()
+                );
+            }
+        }
+    }
+    let d = solver.dims();
+    eprintln!(
+        "{name}: {} variables, {} rows; {count} ticks, {solved} solved by all three; mean kernel \
+         iterations warm {:.1}, cold {:.1}; max plan difference to the reference {max_diff:.1e} \
+         (relative to 1 + |plan|)",
+        d.variables,
+        d.rows,
+        warm_iters as f64 / count as f64,
+        cold_iters as f64 / count as f64,
+    );
+}
+
+fn bench_spec<S: Generated>(c: &mut Criterion, file: &str, summarize: bool) {
+    let path = format!("{}/../specs/{file}.json", env!("CARGO_MANIFEST_DIR"));
+    let spec = Spec::load(&path).expect("shipped spec is valid");
+    let mut solver = S::boxed();
+    let seqs = sequences(&spec, solver.as_mut());
+    if summarize {
+        summary(file, &spec, solver.as_mut(), &seqs);
+    }
+    let measured: Vec<(usize, usize)> = (0..seqs.len())
+        .flat_map(|s| (1..=TICKS).map(move |t| (s, t)))
+        .collect();
+
+    let mut group = c.benchmark_group(format!("tick/{file}"));
+    group.sample_size(30);
+    group.measurement_time(Duration::from_secs(4));
+
+    let mut cursor = 0;
+    group.bench_function("warm", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let (s, t) = measured[cursor % measured.len()];
+                cursor += 1;
+                if t == 1 {
+                    // A new sequence: its first instance, untimed, sets the working set.
+                    solver.reset_warm_start();
+                    solver.fixed_params().clone_from(&seqs[s].fixed[0]);
+                    solver.solve();
+                }
+                let start = Instant::now();
+                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
+                black_box(solver.solve());
+                total += start.elapsed();
+            }
+            total
+        })
+    });
+
+    let mut cursor = 0;
+    group.bench_function("cold", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let (s, t) = measured[cursor % measured.len()];
+                cursor += 1;
+                let start = Instant::now();
+                solver.reset_warm_start();
+                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
+                black_box(solver.solve());
+                total += start.elapsed();
+            }
+            total
+        })
+    });
+
+    let mut cursor = 0;
+    group.bench_function("load_params", |b| {
+        b.iter(|| {
+            let (s, t) = measured[cursor % measured.len()];
+            cursor += 1;
+            black_box(load_params(solver.as_mut(), &seqs[s].ticks[t]))
+        })
+    });
+
+    let mut cursor = 0;
+    group.sample_size(10);
+    group.bench_function("reference", |b| {
+        b.iter(|| {
+            let (s, t) = measured[cursor % measured.len()];
+            cursor += 1;
+            black_box(mpc_spec::reference::solve(&spec, &seqs[s].ticks[t]))
+        })
+    });
+    group.finish();
+}
+
+fn main() {
+    // `cargo bench` passes --bench; without it (`cargo test --benches`) criterion runs every
+    // benchmark once, and the summary pass is skipped.
+    let summarize = std::env::args().any(|a| a == "--bench");
+    // The solvers hold their dense QP workspace inline (megabytes): build them on a thread
+    // with a large stack, then keep them on the heap.
+    std::thread::Builder::new()
+        .stack_size(512 << 20)
+        .spawn(move || {
+            let mut c = Criterion::default().configure_from_args();
+            bench_spec::<mpc_generated::c_runner_sea::Solver>(&mut c, "c_runner_sea", summarize);
+            bench_spec::<mpc_generated::c_runner_vea::Solver>(&mut c, "c_runner_vea", summarize);
+            bench_spec::<mpc_generated::humanoid_3d::Solver>(&mut c, "humanoid_3d", summarize);
+            c.final_summary();
+        })
+        .expect("thread")
+        .join()
+        .expect("benchmarks");
+}
