@@ -6,6 +6,8 @@
 //! each followed by `TICKS` control ticks of `next_tick`. The measured set is ticks 1..=TICKS
 //! of every sequence, the same for all three measurements:
 //! - `warm`: the tick as on the robot, warm-started from the previous tick's working set;
+//! - `warm_same`: the same instance solved a second time, warm from its own solution: the
+//!   tick's cost without active-set changes;
 //! - `cold`: the same tick after `reset_warm_start`;
 //! - `reference`: `mpc_spec::reference::solve` (build + clarabel) on the same instance.
 //!
@@ -90,7 +92,7 @@ fn sequences<S: Generated>(spec: &Spec, solver: &mut S) -> Vec<Sequence<S::Param
 /// Statuses, iterations and agreement with the reference over the measured set.
 fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequence<S::Params>]) {
     let (mut warm_iters, mut cold_iters, mut count, mut solved) = (0, 0, 0, 0);
-    let mut max_diff: f64 = 0.0;
+    let (mut plan_diff, mut objective_diff): (f64, f64) = (0.0, 0.0);
     for seq in seqs {
         solver.reset_warm_start();
         solver.fixed_params().clone_from(&seq.fixed[0]);
@@ -100,10 +102,12 @@ fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequen
             let warm = solver.solve();
             warm_iters += warm.iterations;
             let warm_plan = solver.plan().to_vec();
+            let warm_objective = solver.objective();
             // The cold solve, then the warm state back for the next tick of the sequence.
             solver.reset_warm_start();
             let cold = solver.solve();
             cold_iters += cold.iterations;
+            solver.fixed_params().clone_from(fixed);
             solver.solve();
             let reference = mpc_spec::reference::solve(spec, params);
             count += 1;
@@ -114,8 +118,12 @@ fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequen
                 solved += 1;
                 let scale = 1.0 + reference.plan.amax();
                 for (a, b) in warm_plan.iter().zip(reference.plan.iter()) {
-                    max_diff = max_diff.max((a - b).abs() / scale);
+                    plan_diff = plan_diff.max((a - b).abs() / scale);
                 }
+                objective_diff = objective_diff.max(
+                    (warm_objective - reference.objective).abs()
+                        / reference.objective.abs().max(1.0),
+                );
             } else {
                 eprintln!(
                     "{name}: warm {:?}, cold {:?}, reference {}",
@@ -129,8 +137,9 @@ fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequen
     let d = solver.dims();
     eprintln!(
         "{name}: {} variables, {} rows; {count} ticks, {solved} solved by all three; mean kernel \
-         iterations warm {:.1}, cold {:.1}; max plan difference to the reference {max_diff:.1e} \
-         (relative to 1 + |plan|)",
+         iterations warm {:.1}, cold {:.1}; warm against the reference: max objective difference \
+         {objective_diff:.1e} (relative), max plan difference {plan_diff:.1e} (relative to \
+         1 + |plan|; the cost is flat along some plan directions)",
         d.variables,
         d.rows,
         warm_iters as f64 / count as f64,
@@ -167,6 +176,25 @@ fn bench_spec<S: Generated>(c: &mut Criterion, file: &str, summarize: bool) {
                     solver.fixed_params().clone_from(&seqs[s].fixed[0]);
                     solver.solve();
                 }
+                let start = Instant::now();
+                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
+                black_box(solver.solve());
+                total += start.elapsed();
+            }
+            total
+        })
+    });
+
+    // The same instance again, warm from its own solution: the tick's fixed cost.
+    let mut cursor = 0;
+    group.bench_function("warm_same", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let (s, t) = measured[cursor % measured.len()];
+                cursor += 1;
+                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
+                solver.solve();
                 let start = Instant::now();
                 solver.fixed_params().clone_from(&seqs[s].fixed[t]);
                 black_box(solver.solve());
