@@ -92,7 +92,7 @@ fn sequences<S: Generated>(spec: &Spec, solver: &mut S) -> Vec<Sequence<S::Param
 /// Statuses, iterations and agreement with the reference over the measured set.
 fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequence<S::Params>]) {
     let (mut warm_iters, mut cold_iters, mut count, mut solved) = (0, 0, 0, 0);
-    let (mut plan_diff, mut objective_diff): (f64, f64) = (0.0, 0.0);
+    let (mut plan_diff, mut above, mut below): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for seq in seqs {
         solver.reset_warm_start();
         solver.fixed_params().clone_from(&seq.fixed[0]);
@@ -120,10 +120,10 @@ fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequen
                 for (a, b) in warm_plan.iter().zip(reference.plan.iter()) {
                     plan_diff = plan_diff.max((a - b).abs() / scale);
                 }
-                objective_diff = objective_diff.max(
-                    (warm_objective - reference.objective).abs()
-                        / reference.objective.abs().max(1.0),
-                );
+                let diff =
+                    (warm_objective - reference.objective) / reference.objective.abs().max(1.0);
+                above = above.max(diff);
+                below = below.max(-diff);
             } else {
                 eprintln!(
                     "{name}: warm {:?}, cold {:?}, reference {}",
@@ -137,8 +137,8 @@ fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequen
     let d = solver.dims();
     eprintln!(
         "{name}: {} variables, {} rows; {count} ticks, {solved} solved by all three; mean kernel \
-         iterations warm {:.1}, cold {:.1}; warm against the reference: max objective difference \
-         {objective_diff:.1e} (relative), max plan difference {plan_diff:.1e} (relative to \
+         iterations warm {:.1}, cold {:.1}; warm objective above the reference's by at most \
+         {above:.1e}, below by at most {below:.1e} (relative), max plan difference {plan_diff:.1e} (relative to \
          1 + |plan|; the cost is flat along some plan directions)",
         d.variables,
         d.rows,
