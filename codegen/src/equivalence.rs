@@ -177,6 +177,50 @@ pub fn load_params(solver: &mut dyn PredictiveSolver, params: &TickParams) -> bo
     true
 }
 
+/// The parameters a solver holds, as dynamic-size parameters (the inverse of
+/// [`load_params`]): the tick a controller gave it can be checked against the reference.
+pub fn read_params(solver: &mut dyn PredictiveSolver) -> TickParams {
+    let d = solver.dims();
+    let (n, N, nc, w, nb) = (d.joints, d.steps, d.contacts, d.wrench_dim, d.base_dofs);
+    let td = d.task_dim();
+    let p = solver.params_mut();
+    let vec = |s: &[f64]| DVector::from_column_slice(s);
+    let rows = |s: &[f64], len: usize| s.chunks_exact(len).map(vec).collect::<Vec<_>>();
+    let mats = |s: &[f64], r: usize, c: usize| {
+        s.chunks_exact(r * c)
+            .map(|m| nalgebra::DMatrix::from_row_slice(r, c, m))
+            .collect::<Vec<_>>()
+    };
+    TickParams {
+        theta: vec(p.theta),
+        theta_dot: vec(p.theta_dot),
+        q: rows(p.q, n),
+        q_dot: rows(p.q_dot, n),
+        q_ddot: rows(p.q_ddot, n),
+        q_dddot: rows(p.q_dddot, n),
+        J_u: mats(p.J_u, w, nb),
+        J_l: mats(p.J_l, w, w),
+        J_xl: nalgebra::DMatrix::from_row_slice(nb, n, p.J_xl),
+        w_task: rows(p.w_task, td),
+        w_task_dot: rows(p.w_task_dot, td),
+        w_task_ddot: rows(p.w_task_ddot, td),
+        modes: p
+            .modes
+            .chunks_exact(nc.max(1))
+            .take(N)
+            .map(|s| {
+                s.iter()
+                    .map(|m| match m {
+                        RtMode::Balancing => ContactMode::Balancing,
+                        RtMode::Interaction => ContactMode::Interaction,
+                    })
+                    .collect()
+            })
+            .collect(),
+        tau_prev: vec(p.tau_prev),
+    }
+}
+
 /// Largest violation of the hard rows and of the torque bounds by `plan`.
 pub fn hard_violation(spec: &Spec, params: &TickParams, plan: &DVector<f64>) -> f64 {
     let Ok(f) = Formulation::new(spec, params) else {

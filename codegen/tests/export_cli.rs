@@ -200,7 +200,7 @@ fn exported_instances_reproduce_and_are_stable() {
         worst_x = worst_x.max(dx);
         // The raw interior-point iterate is loose along the plan's flat directions (the
         // small regularization weights); polished on its active set it matches tightly.
-        assert!(dx < 1e-3, "{name}: x differs by {dx:e} (scaled)");
+        assert!(dx < 1e-2, "{name}: x differs by {dx:e} (scaled)");
         let polished = polished_fresh(&file);
         assert!(polished.polished, "{name}: polish failed");
         let dp = polished

@@ -20,10 +20,10 @@ struct Args {
     #[arg(long, num_args = 2, default_values_t = [0.15, -0.6], allow_negative_numbers = true)]
     left_leg: Vec<f64>,
     /// CoM goal x at the end of the shift, relative to the left sole frame, m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ScenarioOptions::default().com_over_left, allow_negative_numbers = true)]
     com_over_left: f64,
     /// End of the CoM shift (it starts at 0.1 s), s.
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = ScenarioOptions::default().shift.1)]
     shift_end: f64,
     /// Rise of the right foot goal after the release, m.
     #[arg(long, default_value_t = 0.03)]

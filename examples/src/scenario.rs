@@ -45,6 +45,9 @@ const JOINTS: [&str; NJ] = [
 ];
 /// Contacts: left, right.
 pub const NC: usize = 2;
+/// Bandwidth of the instantaneous path's torque reference filter, rad/s (about 3.5 times
+/// the actuators' sqrt(K/B) = 17 rad/s: fast, but with derivatives ES-pi can use).
+const REFERENCE_BANDWIDTH: f64 = 60.0;
 const RIGHT: usize = 1;
 const LEFT: usize = 0;
 
@@ -168,19 +171,20 @@ pub fn controller_config(spec: &mpc_spec::Spec, dt: f64) -> ControllerConfig {
                 side: c.cop.side.unwrap_or(0.0),
             },
             foot: FootGains {
-                K: [800.0, 800.0, 40.0],
-                D: [40.0, 40.0, 2.0],
+                K: [300.0, 1500.0, 30.0],
+                D: [60.0, 120.0, 3.0],
             },
         })
         .collect();
     let w = &spec.cost.task;
     ControllerConfig {
+        reference_bandwidth: Some(REFERENCE_BANDWIDTH),
         dt,
         joints,
         contacts,
         balancer: BalancerGains {
-            K_com: [1500.0, 2000.0, 300.0],
-            D_com: [150.0, 200.0, 30.0],
+            K_com: [600.0, 2000.0, 300.0],
+            D_com: [150.0, 300.0, 30.0],
         },
         com_weight: [w.com[0], w.com[1], w.com[2]],
         interaction_weight: w.interaction,

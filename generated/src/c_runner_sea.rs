@@ -344,11 +344,11 @@ const CONTACT_ROW_HI: [[f64; CONTACT_ROWS]; CONTACTS] = [
 /// Diagonal of G^T G of the base rows, for Gamma_T, Gamma_T1, Gamma_T2 (eq. 28, 31, 32).
 const COM_WEIGHT: [[f64; BASE_DOFS]; 3] = [
     [1.0, 1.0, 1.0],
-    [0.01, 0.01, 0.01],
     [0.0001, 0.0001, 0.0001],
+    [1e-7, 1e-7, 1e-7],
 ];
 /// Weight of a contact's rows in interaction mode, for the same three terms.
-const INTERACTION_WEIGHT: [f64; 3] = [100.0, 1.0, 0.01];
+const INTERACTION_WEIGHT: [f64; 3] = [10.0, 1.0, 0.01];
 /// R_tau_m, R_tau_m_dot, R_theta_dot of Gamma_R (eq. 26).
 const R_TAU: f64 = 0.0001;
 const R_TAU_RATE: f64 = 1e-6;

@@ -80,8 +80,8 @@ fn c_runner_specs_carry_the_paper_numbers() {
             assert_eq!((c.normal_force_min, c.normal_force_max), (0.0, 2000.0));
         }
         assert_eq!(s.cost.task.com, [1.0; 3]);
-        assert_eq!(s.cost.task.interaction, 100.0);
-        assert_eq!(s.cost.task_accel.as_ref().unwrap().com, [1e-4; 3]);
+        assert_eq!(s.cost.task.interaction, 10.0);
+        assert_eq!(s.cost.task_accel.as_ref().unwrap().com, [1e-7; 3]);
         assert_eq!(s.cost.regularization.motor_torque, 1e-4);
         let c = s.constraints;
         assert_eq!(c.motor_torque, Hardness::Hard);

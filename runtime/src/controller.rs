@@ -34,10 +34,12 @@
 //!   contact.
 
 mod extrapolation;
+mod reference_filter;
 mod standing;
 mod timing;
 
 pub use extrapolation::{Extrapolation, expm3};
+pub use reference_filter::ReferenceFilter;
 pub use standing::StandingMotion;
 pub use timing::{TickTimer, TimingStats};
 
@@ -98,6 +100,10 @@ pub struct ControllerConfig {
     pub regularization: f64,
     /// Iteration cap of the instantaneous QP.
     pub max_iter: usize,
+    /// Instantaneous path: bandwidth (rad/s) of the critically damped filter that gives
+    /// ES-pi / VES-pi a tau_d with derivatives ([`ReferenceFilter`]); None hands the QP's
+    /// tau_d over as it is, with zero derivatives.
+    pub reference_bandwidth: Option<f64>,
     /// Predictive path: the spec's horizon dt and its `jacobian_damping` (> 0), used by
     /// the extrapolation's damped inverse of J_C,i,l.
     pub horizon_dt: f64,
@@ -330,8 +336,11 @@ pub struct Controller<const NJ: usize, P: PredictiveSolver = NoPredictive> {
     J_xl: Vec<f64>,
     W_T: Vec<f64>,
     W_C: Vec<f64>,
-    /// tau_d of the last successful distribution.
+    /// tau_d of the last tick (after the reference filter, if any).
     tau_d: [f64; NJ],
+    /// Instantaneous path: tau_d of the last solved eq. 11 (held on a QP failure).
+    qp_tau_d: [f64; NJ],
+    reference_filter: Option<ReferenceFilter<NJ>>,
     /// Motor torque of the last nominal command (held by the safe command).
     tau_m_nominal: [f64; NJ],
     /// Motor torque of the last command handed out (nominal or safe): tau_-1 of the MPC.
@@ -444,6 +453,12 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
         if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
             return bad("dt must be > 0");
         }
+        if cfg
+            .reference_bandwidth
+            .is_some_and(|w| !(w.is_finite() && w > 0.0))
+        {
+            return bad("reference_bandwidth must be finite and > 0");
+        }
         if cfg.contacts.is_empty() {
             return bad("at least one contact is needed");
         }
@@ -490,6 +505,8 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
             W_T: vec![0.0; 3 + 3 * nc],
             W_C: vec![0.0; 3 * nc],
             tau_d: [0.0; NJ],
+            qp_tau_d: [0.0; NJ],
+            reference_filter: cfg.reference_bandwidth.map(ReferenceFilter::new),
             tau_m_nominal: [0.0; NJ],
             tau_m_applied: [0.0; NJ],
             D_eta,
@@ -527,6 +544,15 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
     pub fn solver(&self) -> Option<&P> {
         match &self.engine {
             Engine::Predictive(p) => Some(&p.solver),
+            Engine::Instantaneous(_) => None,
+        }
+    }
+
+    /// The predictive solver, mutably: its parameters of the last tick can be read (and
+    /// checked against the reference formulation) through [`PredictiveSolver::params_mut`].
+    pub fn solver_mut(&mut self) -> Option<&mut P> {
+        match &mut self.engine {
+            Engine::Predictive(p) => Some(&mut p.solver),
             Engine::Instantaneous(_) => None,
         }
     }
@@ -642,9 +668,7 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                     if tau_d.iter().any(|t| !t.is_finite()) {
                         return Err(TickErrorKind::NonFiniteOutput);
                     }
-                    for j in 0..NJ {
-                        torque[j].tau_d = tau_d[j];
-                    }
+                    self.qp_tau_d = tau_d;
                     DistributionStatus::Solved {
                         iterations: dist.iterations(),
                     }
@@ -652,9 +676,6 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                 Err(DistributionError::NotSolved(status))
                     if !matches!(status, Status::InvalidInput(_)) =>
                 {
-                    for j in 0..NJ {
-                        torque[j].tau_d = self.tau_d[j];
-                    }
                     DistributionStatus::Fallback {
                         failure: Failure::Qp(status),
                         stage: 0,
@@ -680,6 +701,9 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                 p.run(&inputs, &self.cfg.joints, self.cfg.dt, &mut torque)?
             }
         };
+        if matches!(self.engine, Engine::Instantaneous(_)) {
+            self.instantaneous_reference(&mut torque);
+        }
 
         let joint_meas: [JointMeasurement; NJ] = core::array::from_fn(|j| JointMeasurement {
             theta: meas.theta[j],
@@ -705,6 +729,24 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                 singular,
             },
         })
+    }
+}
+
+impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
+    /// The QP's last tau_d as the joint controllers' reference, through the filter if
+    /// one is configured.
+    fn instantaneous_reference(&mut self, torque: &mut [TorqueReference; NJ]) {
+        match &mut self.reference_filter {
+            Some(f) => *torque = f.update(self.cfg.dt, &self.qp_tau_d),
+            None => {
+                for j in 0..NJ {
+                    torque[j] = TorqueReference {
+                        tau_d: self.qp_tau_d[j],
+                        ..TorqueReference::default()
+                    };
+                }
+            }
+        }
     }
 }
 

@@ -82,6 +82,10 @@ fn gravity_in_com_coordinates_is_m_g0_with_no_joint_part() {
 
 /// One tick; returns the controller and the model's acceleration under the commanded
 /// torques and the wrenches of the `applied` contacts.
+/// Weight of the foot rows of eq. 11 here: high, so that the foot wrench is realized to a
+/// few % (the spec's weight 10 trades it against the base rows).
+const INTERACTION_WEIGHT: f64 = 100.0;
+
 fn accelerate(
     base: [f64; 3],
     q: [f64; NJ],
@@ -89,7 +93,9 @@ fn accelerate(
     feet: &[FootReference; 2],
     applied: [bool; 2],
 ) -> (Controller<NJ>, Vec<f64>) {
-    let mut c = Controller::<NJ>::instantaneous(&model(), config("c_runner_sea")).unwrap();
+    let mut cfg = config("c_runner_sea");
+    cfg.interaction_weight = INTERACTION_WEIGHT;
+    let mut c = Controller::<NJ>::instantaneous(&model(), cfg).unwrap();
     let meas = at_rest(base, q);
     let r0 = Reference {
         balance: hold([0.0, 0.0], base[2]),

@@ -120,6 +120,11 @@ impl Log {
         self.at(t).map(|s| s.w_d[fz(i)])
     }
 
+    /// Normal force of contact `i` in the plant (the ground's springs) at time `t`.
+    pub fn true_normal_force(&self, i: usize, t: f64) -> Option<f64> {
+        self.at(t).map(|s| s.w_true[fz(i)])
+    }
+
     /// Ticks with a limit violation (see [`Sample::limit_violation`]).
     pub fn limit_violations(&self) -> usize {
         self.samples.iter().filter(|s| s.limit_violation).count()

@@ -92,6 +92,7 @@ pub fn config(spec: &str) -> ControllerConfig {
         .collect();
     let w = &spec.cost.task;
     ControllerConfig {
+        reference_bandwidth: None,
         dt: 1e-3,
         joints,
         contacts,
