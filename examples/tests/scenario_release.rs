@@ -122,7 +122,10 @@ fn mpc_unloads_the_right_foot_before_the_release() {
         assert!(f < 0.05 * mg, "right foot loaded with {f} N at {t:.2} s");
     }
     let last = mpc.true_normal_force(RIGHT, 1.4).unwrap();
-    assert!(last.abs() < 1e-9, "right foot on the ground at the end ({last} N)");
+    assert!(
+        last.abs() < 1e-9,
+        "right foot on the ground at the end ({last} N)"
+    );
 }
 
 #[test]
