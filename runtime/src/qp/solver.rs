@@ -11,7 +11,7 @@
 //! `coord_row` the inverse). Jt and R have row stride W (the capacity); only the leading
 //! `nw` columns of Jt and entries of x, d, z are live.
 
-use super::linalg::{Factor, axpy, cholesky_inverse, dot, rotate, two_rows};
+use super::linalg::{Factor, axpy, cholesky_inverse, combine_rows, dot, dot4, rotate, two_rows};
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
 
@@ -73,14 +73,14 @@ impl<S: Storage> QpSolver<S> {
                 ("warm_id", w.warm_id.len(), cap),
                 ("warm_side", w.warm_side.len(), cap),
                 ("bstate", w.bstate.len(), n),
-                ("Ax", w.Ax.len(), m),
                 ("rnorm", w.rnorm.len(), m),
-                ("rpath", w.rpath.len(), m),
+                ("rthr", w.rthr.len(), m),
                 ("y", w.y.len(), m),
                 ("rstate", w.rstate.len(), m),
                 ("slot", w.slot.len(), m),
                 ("coord_row", w.coord_row.len(), cap),
                 ("sl", w.sl.len(), m),
+                ("due", w.due.len(), m),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -345,7 +345,8 @@ struct Kernel<'a> {
     iter: usize,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
-    /// its augmented norm) cannot be violated.
+    /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
+    /// may be violated (+inf while it is in the working set or can never be violated).
     path: f64,
     /// The proximal weight in use (0: plain solve with f; else the linear term is feff).
     prox: f64,
@@ -424,7 +425,27 @@ impl Kernel<'_> {
         if c < self.n {
             self.w.bstate[c] = v;
         } else {
-            self.w.rstate[c - self.n] = v;
+            let i = c - self.n;
+            self.w.rstate[i] = v;
+            self.w.rthr[i] = if v != 0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
+        }
+    }
+
+    /// Restarts the path: every inactive row that can be violated is due for evaluation.
+    fn reset_path(&mut self) {
+        self.path = 0.0;
+        for i in 0..self.m {
+            let (lo, hi) = (self.l[i], self.u[i]);
+            let never = self.w.rnorm[i] == 0.0 || (!finite(lo) && !finite(hi));
+            self.w.rthr[i] = if never || self.w.rstate[i] != 0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
         }
     }
 
@@ -682,10 +703,8 @@ impl Kernel<'_> {
     /// The main loop: add the most violated constraint until none is violated.
     fn iterate(&mut self) -> Status {
         let n = self.n;
-        let ld = self.cap;
         let mut refined = false;
-        self.path = 0.0;
-        self.w.rpath.fill(f64::NEG_INFINITY);
+        self.reset_path();
         loop {
             let found = self.most_violated();
             if let Some((usize::MAX, _)) = found {
@@ -725,15 +744,7 @@ impl Kernel<'_> {
                 let dn = self.normal_in_j(p, side);
                 let q = self.q;
                 // z = J2 d2 (the primal direction), r = R^-1 d1 (the dual direction).
-                let zn: f64 = self.w.d[q..nw].iter().map(|v| v * v).sum();
-                let z = &mut self.w.z[..nw];
-                z.fill(0.0);
-                for j in q..nw {
-                    let dj = self.w.d[j];
-                    if dj != 0.0 {
-                        axpy(dj, &self.w.Jt[j * ld..j * ld + nw], z);
-                    }
-                }
+                let zn = self.primal_direction();
                 self.back_substitute_d();
                 let rmax = self.w.r[..q].iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 let rtol = self.s.dual_tol * rmax.max(1.0);
@@ -790,7 +801,7 @@ impl Kernel<'_> {
     /// The most violated inactive constraint (violation relative to the row norm) and the
     /// side to enforce; `usize::MAX` if x or a row value is not finite (overflow).
     fn most_violated(&mut self) -> Option<(usize, i8)> {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         let tol = self.s.primal_tol;
         let mut best = 0.0;
         let mut arg = None;
@@ -817,51 +828,61 @@ impl Kernel<'_> {
                 }
             }
         }
-        for i in 0..m {
-            if self.w.rstate[i] != 0 {
-                continue;
+        if !self.path.is_finite() {
+            self.reset_path();
+        }
+        let path = self.path;
+        // Rows that may be violated (rthr is never NaN: set from finite values only), then
+        // their values, four rows per pass over x.
+        let mut nd = 0;
+        for (i, &t) in self.w.rthr.iter().enumerate() {
+            if t <= path {
+                self.w.due[nd] = i;
+                nd += 1;
             }
-            let nrm = self.w.rnorm[i];
-            let (lo, hi) = (self.l[i], self.u[i]);
-            if nrm == 0.0 || (!finite(lo) && !finite(hi)) {
-                continue;
+        }
+        let x = &self.w.x[..n];
+        let row = |i: usize| &self.A[i * n..(i + 1) * n];
+        let mut k = 0;
+        while k < nd {
+            let mut idx = [0usize; 4];
+            let take = (nd - k).min(4);
+            idx[..take].copy_from_slice(&self.w.due[k..k + take]);
+            for j in take..4 {
+                idx[j] = idx[0];
             }
-            let since = self.path - self.w.rpath[i];
-            if since.is_finite() {
-                let v = self.w.Ax[i];
+            let vals = dot4(idx.map(row), x);
+            for (&i, &ax) in idx[..take].iter().zip(&vals) {
+                let t = self.w.slot[i];
+                let v = if t == NONE { ax } else { ax - self.w.x[t] };
+                if !v.is_finite() {
+                    return Some((usize::MAX, 0));
+                }
+                let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
                 let mut margin = f64::INFINITY;
                 if finite(lo) {
                     margin = v - lo;
+                    if lo - v > 0.0 {
+                        let viol = (lo - v) / nrm.max(lo.abs());
+                        if viol > tol && viol > best {
+                            best = viol;
+                            arg = Some((n + i, 1));
+                        }
+                    }
                 }
                 if finite(hi) {
                     margin = margin.min(hi - v);
+                    if v - hi > 0.0 {
+                        let viol = (v - hi) / nrm.max(hi.abs());
+                        if viol > tol && viol > best {
+                            best = viol;
+                            arg = Some((n + i, -1));
+                        }
+                    }
                 }
-                if margin > since * nrm {
-                    continue;
-                }
+                self.w.rthr[i] = path + margin / nrm;
             }
-            let v = self.row_value(i);
-            if !v.is_finite() {
-                return Some((usize::MAX, 0));
-            }
-            self.w.Ax[i] = v;
-            self.w.rpath[i] = self.path;
-            if finite(lo) && lo - v > 0.0 {
-                let scale = nrm.max(lo.abs());
-                let viol = (lo - v) / scale;
-                if viol > tol && viol > best {
-                    best = viol;
-                    arg = Some((n + i, 1));
-                }
-            }
-            if finite(hi) && v - hi > 0.0 {
-                let scale = nrm.max(hi.abs());
-                let viol = (v - hi) / scale;
-                if viol > tol && viol > best {
-                    best = viol;
-                    arg = Some((n + i, -1));
-                }
-            }
+            k += take;
         }
         arg
     }
@@ -879,16 +900,30 @@ impl Kernel<'_> {
         } else {
             let row = &self.A[(c - n) * n..(c - n + 1) * n];
             let t = self.w.slot[c - n];
+            let Jt = &*self.w.Jt;
+            let jr = |j: usize| &Jt[j * ld..j * ld + nw];
+            let quads = nw / 4;
+            for b in 0..quads {
+                let j = 4 * b;
+                let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
+                d[j..j + 4].copy_from_slice(&v);
+            }
+            for (j, dj) in d.iter_mut().enumerate().skip(4 * quads) {
+                *dj = dot(&jr(j)[..n], row);
+            }
             for (j, dj) in d.iter_mut().enumerate() {
-                let jr = &self.w.Jt[j * ld..j * ld + nw];
-                let mut v = dot(&jr[..n], row);
-                if t != NONE {
-                    v -= jr[t];
-                }
+                let v = if t != NONE { *dj - Jt[j * ld + t] } else { *dj };
                 *dj = s * v;
             }
         }
         d.iter().map(|v| v * v).sum()
+    }
+
+    /// z = J2 d2 (the primal direction of d = J'n, using columns q.. of J); returns |d2|^2.
+    fn primal_direction(&mut self) -> f64 {
+        let (q, nw, ld) = (self.q, self.nw, self.cap);
+        combine_rows(self.w.Jt, ld, q, &self.w.d[q..nw], &mut self.w.z[..nw]);
+        self.w.d[q..nw].iter().map(|v| v * v).sum()
     }
 
     /// r[..q] = R^-1 d[..q] (column-oriented back substitution).
@@ -913,15 +948,16 @@ impl Kernel<'_> {
             return true;
         }
         let dn = self.normal_in_j(c, side);
-        let zn: f64 = self.w.d[self.q..self.nw].iter().map(|v| v * v).sum();
+        let zn = self.primal_direction();
         if zn > self.s.dependency_tol * dn {
             self.add_with_d(c, side, 0.0);
         }
         true
     }
 
-    /// Appends c using d = J'n_c: a Householder reflection of rows q.. of Jt maps d[q..] to
-    /// (alpha, 0, ..), and R gains the column d[..=q]. Uses z as scratch.
+    /// Appends c using d = J'n_c and z = J2 d2 ([`Self::primal_direction`]): a Householder
+    /// reflection of rows q.. of Jt maps d[q..] to (alpha, 0, ..), and R gains the column
+    /// d[..=q]. Overwrites z.
     fn add_with_d(&mut self, c: usize, side: i8, mult: f64) {
         let (nw, ld, q) = (self.nw, self.cap, self.q);
         if q >= nw {
@@ -936,14 +972,9 @@ impl Kernel<'_> {
             let v0 = x0 - alpha;
             self.w.d[q] = v0;
             let tau = 2.0 / (v0 * v0 + tail);
+            // w = Jt[q..]' v = z + (v0 - x0) Jt[q] = z - alpha Jt[q].
             let w = &mut self.w.z[..nw];
-            w.fill(0.0);
-            for (k, vk) in self.w.d[q..nw].iter().enumerate() {
-                if *vk != 0.0 {
-                    let j = q + k;
-                    axpy(*vk, &self.w.Jt[j * ld..j * ld + nw], w);
-                }
-            }
+            axpy(-alpha, &self.w.Jt[q * ld..q * ld + nw], w);
             for (k, vk) in self.w.d[q..nw].iter().enumerate() {
                 if *vk != 0.0 {
                     let j = q + k;
@@ -1013,14 +1044,7 @@ impl Kernel<'_> {
         for j in q..nw {
             self.w.d[j] = -dot(&self.w.Jt[j * ld..j * ld + n], f);
         }
-        let x = &mut self.w.x[..nw];
-        x.fill(0.0);
-        for j in 0..nw {
-            let dj = self.w.d[j];
-            if dj != 0.0 {
-                axpy(dj, &self.w.Jt[j * ld..j * ld + nw], x);
-            }
-        }
+        combine_rows(self.w.Jt, ld, 0, &self.w.d[..nw], &mut self.w.x[..nw]);
         for k in 0..q {
             self.w.d[k] += dot(&self.w.Jt[k * ld..k * ld + n], f);
         }

@@ -33,7 +33,7 @@ pub struct QpDataRef<'a> {
 
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate n; Ax, rnorm, rpath, y, rstate, slot, sl m).
+/// bstate n; rnorm, rthr, y, rstate, slot, sl, due m).
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
@@ -51,14 +51,14 @@ pub struct Work<'a> {
     pub(crate) warm_id: &'a mut [usize],
     pub(crate) warm_side: &'a mut [i8],
     pub(crate) bstate: &'a mut [i8],
-    pub(crate) Ax: &'a mut [f64],
     pub(crate) rnorm: &'a mut [f64],
-    pub(crate) rpath: &'a mut [f64],
+    pub(crate) rthr: &'a mut [f64],
     pub(crate) y: &'a mut [f64],
     pub(crate) rstate: &'a mut [i8],
     pub(crate) slot: &'a mut [usize],
     pub(crate) coord_row: &'a mut [usize],
     pub(crate) sl: &'a mut [f64],
+    pub(crate) due: &'a mut [usize],
 }
 
 /// Read-only results kept in the workspace.
@@ -123,14 +123,14 @@ macro_rules! parts_impl {
                     warm_id: &mut self.warm_id[..],
                     warm_side: &mut self.warm_side[..],
                     bstate: &mut self.bstate[..],
-                    Ax: &mut self.Ax[..],
                     rnorm: &mut self.rnorm[..],
-                    rpath: &mut self.rpath[..],
+                    rthr: &mut self.rthr[..],
                     y: &mut self.y[..],
                     rstate: &mut self.rstate[..],
                     slot: &mut self.slot[..],
                     coord_row: &mut self.coord_row[..],
                     sl: &mut self.sl[..],
+                    due: &mut self.due[..],
                 },
             )
         }
@@ -197,14 +197,14 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     warm_id: [usize; W],
     warm_side: [i8; W],
     bstate: [i8; N],
-    Ax: [f64; M],
     rnorm: [f64; M],
-    rpath: [f64; M],
+    rthr: [f64; M],
     y: [f64; M],
     rstate: [i8; M],
     slot: [usize; M],
     coord_row: [usize; W],
     sl: [f64; M],
+    due: [usize; M],
 }
 
 impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
@@ -234,14 +234,14 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             warm_id: [0; W],
             warm_side: [0; W],
             bstate: [0; N],
-            Ax: [0.0; M],
             rnorm: [0.0; M],
-            rpath: [0.0; M],
+            rthr: [0.0; M],
             y: [0.0; M],
             rstate: [0; M],
             slot: [usize::MAX; M],
             coord_row: [0; W],
             sl: [0.0; M],
+            due: [0; M],
         }
     }
 }
@@ -314,14 +314,14 @@ mod vec_storage {
         warm_id: Vec<usize>,
         warm_side: Vec<i8>,
         bstate: Vec<i8>,
-        Ax: Vec<f64>,
         rnorm: Vec<f64>,
-        rpath: Vec<f64>,
+        rthr: Vec<f64>,
         y: Vec<f64>,
         rstate: Vec<i8>,
         slot: Vec<usize>,
         coord_row: Vec<usize>,
         sl: Vec<f64>,
+        due: Vec<usize>,
     }
 
     impl VecStorage {
@@ -361,14 +361,14 @@ mod vec_storage {
                 warm_id: vec![0; w],
                 warm_side: vec![0; w],
                 bstate: vec![0; n],
-                Ax: vec![0.0; m],
                 rnorm: vec![0.0; m],
-                rpath: vec![0.0; m],
+                rthr: vec![0.0; m],
                 y: vec![0.0; m],
                 rstate: vec![0; m],
                 slot: vec![usize::MAX; m],
                 coord_row: vec![0; w],
                 sl: vec![0.0; m],
+                due: vec![0; m],
             }
         }
     }
