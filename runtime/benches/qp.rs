@@ -8,7 +8,7 @@ use std::time::Duration;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use mpc_runtime::qp::{Active, QpSolver, Settings, Status, VecStorage};
+use mpc_runtime::qp::{Active, Constraint, QpSolver, Settings, Status, VecStorage};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -225,8 +225,12 @@ fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize, shift: f64) {
     let cq = clarabel_for(&p1);
     let obj_ref = clarabel_solve(&cq);
     assert!((obj_ref - cold.objective()).abs() < 1e-6 * (1.0 + obj_ref.abs()));
+    let bounds = cold
+        .working_set()
+        .filter(|a| matches!(a.constraint, Constraint::Bound(_)))
+        .count();
     eprintln!(
-        "{group} n={} m={} shift={shift}: active {} (warm start set {}), iterations cold {} warm {}",
+        "{group} n={} m={} shift={shift}: active {} ({bounds} bounds; warm start set {}), iterations cold {} warm {}",
         p1.n,
         p1.m,
         cold.working_set().count(),

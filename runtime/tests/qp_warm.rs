@@ -157,3 +157,49 @@ fn bad_warm_sets_degrade_to_the_cold_solution() {
         assert!((s.objective() - cold.objective()).abs() <= 1e-10 * (1.0 + cold.objective().abs()));
     }
 }
+
+#[test]
+fn an_unrelated_warm_set_costs_at_most_a_cold_start_plus_a_budget() {
+    let mut rng = rng(13);
+    let (mut restarts, mut within, mut count) = (0usize, 0usize, 0usize);
+    for rep in 0..12 {
+        let (n, m) = if rep % 2 == 0 { (30, 120) } else { (50, 220) };
+        // The optimum of an independent problem of the same size as the warm set.
+        let (other, _) = degenerate_problem(&mut rng, n, m, n - 2);
+        let mut donor = kernel(&other, Settings::default());
+        assert_eq!(donor.solve(), Status::Solved);
+        let set: Vec<Active> = donor.working_set().collect();
+        let (p, _) = degenerate_problem(&mut rng, n, m, n - 2);
+        let mut s = kernel(&p, Settings::default());
+        assert_eq!(s.solve(), Status::Solved);
+        let cold = s.iterations();
+        assert_eq!(s.cold_iterations(), Some(cold));
+        let x_cold = s.x().to_vec();
+        s.set_working_set(&set);
+        assert_eq!(s.solve_warm(), Status::Solved, "rep {rep}");
+        for (a, b) in s.x().iter().zip(&x_cold) {
+            assert!(
+                (a - b).abs() <= 1e-8 * (1.0 + b.abs()),
+                "rep {rep}: {a} vs {b}"
+            );
+        }
+        let kkt = kkt_residual(&p, s.x(), s.row_duals(), s.bound_duals());
+        assert!(kkt < 1e-9, "rep {rep}: KKT {kkt:e}");
+        let warm = s.iterations();
+        eprintln!(
+            "rep {rep}: warm set {} members, iterations warm {warm} (restarted {}) cold {cold}",
+            set.len(),
+            s.warm_restarted()
+        );
+        // The repair is capped at 1.5 times the cold estimate plus 10, then a cold restart.
+        assert!(
+            warm <= cold + cold * 3 / 2 + 10,
+            "rep {rep}: warm {warm}, cold {cold}"
+        );
+        restarts += usize::from(s.warm_restarted());
+        within += usize::from(warm <= cold + 10);
+        count += 1;
+    }
+    eprintln!("{within} of {count} unrelated warm starts within cold + 10, {restarts} restarted");
+    assert!(2 * within >= count, "{within} of {count}");
+}

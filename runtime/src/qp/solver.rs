@@ -18,6 +18,10 @@ use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError
 /// `slot[i]` of a row without a slack coordinate.
 const NONE: usize = usize::MAX;
 
+/// Working-set changes a warm start may take beyond 1.5 times the cost estimate of a cold
+/// start before the solve restarts cold.
+const WARM_BUDGET: usize = 10;
+
 /// The dense QP solver over a storage `S` (see the module docs of [`super`]).
 #[derive(Debug)]
 pub struct QpSolver<S: Storage> {
@@ -32,6 +36,9 @@ pub struct QpSolver<S: Storage> {
     /// Working dimension at the end of the last solve.
     nw: usize,
     iterations: usize,
+    /// Working-set changes of the last cold start (the warm budget's estimate).
+    cold_iterations: Option<usize>,
+    restarted: bool,
     status: Status,
     objective: f64,
 }
@@ -101,6 +108,8 @@ impl<S: Storage> QpSolver<S> {
             q: 0,
             nw: n,
             iterations: 0,
+            cold_iterations: None,
+            restarted: false,
             status: Status::Unsolved,
             objective: f64::NAN,
         })
@@ -215,6 +224,15 @@ impl<S: Storage> QpSolver<S> {
     pub fn iterations(&self) -> usize {
         self.iterations
     }
+    /// Working-set changes of the most recent cold start (a [`Self::solve`] or a warm start
+    /// that restarted cold): the estimate that bounds the repair of a warm start.
+    pub fn cold_iterations(&self) -> Option<usize> {
+        self.cold_iterations
+    }
+    /// The last [`Self::solve_warm`] abandoned its working set and restarted cold.
+    pub fn warm_restarted(&self) -> bool {
+        self.restarted
+    }
     /// 1/2 x'Hx + f'x + sum rho_i/2 s_i^2 at [`Self::x`], [`Self::slacks`] (NaN before a
     /// solve or after invalid input).
     pub fn objective(&self) -> f64 {
@@ -291,7 +309,10 @@ impl<S: Storage> QpSolver<S> {
 
     /// Warm start from the stored working set (the previous solve's, or
     /// [`Self::set_working_set`]'s). Members that are dependent, refer to an infinite side or
-    /// have negative multipliers are dropped first.
+    /// have negative multipliers are dropped first. A set that loses more than half its
+    /// usable members that way, or whose repair takes more than 1.5 times the last cold
+    /// start's iterations plus 10, is abandoned for a cold start ([`Self::warm_restarted`];
+    /// the iterations of both phases count).
     pub fn solve_warm(&mut self) -> Status {
         self.run(true)
     }
@@ -307,6 +328,11 @@ impl<S: Storage> QpSolver<S> {
             nw: n,
             q: 0,
             iter: 0,
+            limit: self.settings.max_iter,
+            cold_est: self.cold_iterations,
+            equalities: 0,
+            usable: 0,
+            restarted: false,
             path: 0.0,
             prox: 0.0,
             s: &self.settings,
@@ -324,6 +350,8 @@ impl<S: Storage> QpSolver<S> {
         self.q = k.q;
         self.nw = k.nw;
         self.iterations = k.iter;
+        self.cold_iterations = k.cold_est;
+        self.restarted = k.restarted;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
             _ => k.objective(),
@@ -343,6 +371,16 @@ struct Kernel<'a> {
     nw: usize,
     q: usize,
     iter: usize,
+    /// Iteration cap of the current phase (a warm phase has a budget below max_iter).
+    limit: usize,
+    /// Estimated working-set changes of a cold start (the last cold run's).
+    cold_est: Option<usize>,
+    /// Members of the starting working set that are equalities.
+    equalities: usize,
+    /// Warm members with a usable side and normal.
+    usable: usize,
+    /// The warm start was abandoned for a cold one.
+    restarted: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -360,6 +398,13 @@ struct Kernel<'a> {
     u: &'a [f64],
     rho: &'a [f64],
     w: Work<'a>,
+}
+
+/// A sum of squares below 1e38 bounds every entry below 1e19 (finite in the sense of
+/// [`INFINITY`]); false for NaN.
+#[inline]
+fn entries_below_1e19(sum_sq: f64) -> bool {
+    sum_sq < 1e38
 }
 
 #[inline]
@@ -532,13 +577,14 @@ impl Kernel<'_> {
     fn validate(&mut self) -> Result<Option<Active>, Status> {
         let n = self.n;
         for i in 0..n {
-            for j in 0..=i {
-                if !finite(self.H[i * n + j]) {
-                    return Err(Status::InvalidInput(InputError::NonFiniteHessian {
-                        row: i,
-                        col: j,
-                    }));
-                }
+            let row = &self.H[i * n..i * n + i + 1];
+            if !entries_below_1e19(dot(row, row))
+                && let Some(j) = row.iter().position(|v| !finite(*v))
+            {
+                return Err(Status::InvalidInput(InputError::NonFiniteHessian {
+                    row: i,
+                    col: j,
+                }));
             }
             if !finite(self.f[i]) {
                 return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
@@ -564,14 +610,18 @@ impl Kernel<'_> {
                 return Err(Status::InvalidInput(InputError::InvalidPenalty(i)));
             }
             let row = &self.A[i * n..(i + 1) * n];
-            if let Some(j) = row.iter().position(|v| !finite(*v)) {
+            let ss = dot(row, row);
+            // Else (also for NaN) look for the culprit.
+            if !entries_below_1e19(ss)
+                && let Some(j) = row.iter().position(|v| !finite(*v))
+            {
                 return Err(Status::InvalidInput(InputError::NonFiniteRow {
                     row: i,
                     col: j,
                 }));
             }
             let soft = rho < INFINITY;
-            let nrm = libm::sqrt(dot(row, row) + if soft { 1.0 } else { 0.0 });
+            let nrm = libm::sqrt(ss + if soft { 1.0 } else { 0.0 });
             self.w.rnorm[i] = nrm;
             if nrm == 0.0 && zero_row.is_none() {
                 let tol = self.s.primal_tol;
@@ -592,19 +642,13 @@ impl Kernel<'_> {
     }
 
     fn solve(&mut self, q_warm: usize) -> Status {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         // The warm list survives in warm_*; the working set is rebuilt from scratch.
         self.w.warm_id[..q_warm].copy_from_slice(&self.w.act_id[..q_warm]);
         self.w.warm_side[..q_warm].copy_from_slice(&self.w.act_side[..q_warm]);
-        self.q = 0;
-        self.nw = n;
-        self.w.slot.fill(NONE);
-        self.w.sl.fill(0.0);
-        self.w.bstate.fill(0);
-        self.w.rstate.fill(0);
         self.w.y.fill(0.0);
         self.w.zb.fill(0.0);
-        self.w.uact.fill(0.0);
+        self.w.sl.fill(0.0);
         let zero_row = match self.validate() {
             Ok(z) => z,
             Err(st) => {
@@ -612,57 +656,44 @@ impl Kernel<'_> {
                 return st;
             }
         };
-        self.prox = 0.0;
-        let (ld, tol) = (self.cap, self.s.pivot_tol);
-        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
-        if factor == Factor::Singular && self.s.prox > 0.0 {
-            self.prox = self.s.prox;
-            self.w.xprev.fill(0.0);
-            self.w.feff.copy_from_slice(self.f);
-            factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
-        }
-        match factor {
-            Factor::Ok => {}
-            Factor::NotConvex => {
-                self.w.x.fill(0.0);
-                return Status::NotConvex;
-            }
-            Factor::Singular => {
-                self.w.x.fill(0.0);
-                return Status::NumericalError;
-            }
-        }
-        // Equalities first, then the warm members; dependent ones are skipped.
-        for c in 0..n + m {
-            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
-            {
-                self.equality_solve();
-                self.finish_duals();
-                return Status::CapacityExceeded;
-            }
-        }
-        for k in 0..q_warm {
-            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
-            if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
-                continue;
-            }
-            let (lo, hi) = self.sides(c);
-            let usable = if side > 0 { finite(lo) } else { finite(hi) };
-            if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
-                // Out of capacity, a warm member is only a hint: skip it.
-                self.add_forced(c, if side > 0 { 1 } else { -1 });
-            }
-        }
-        self.equality_solve();
-        while let Some(k) = self.most_negative_multiplier(0.0) {
-            self.drop_constraint(k);
-            self.equality_solve();
+        if let Err(st) = self.start(q_warm) {
+            return st;
         }
         if let Some(a) = zero_row {
             self.finish_duals();
             return Status::PrimalInfeasible { blocking: a };
         }
-        let mut status = self.iterate();
+        // A warm set far from the solution can cost more working-set changes than a cold
+        // start (each wrong member is dropped again, degenerate repairs can stall). If fewer
+        // than half of its usable members survive the multiplier check, or the repair takes
+        // more changes than 1.5 times a cold start's estimate ([`QpSolver::cold_iterations`]
+        // of the last cold run, else 2 (n + members)) plus 10, the solve restarts cold.
+        let mut status = if q_warm > 0 {
+            let kept = self.q - self.equalities;
+            let mut st = Status::MaxIterations;
+            if 2 * kept >= self.usable {
+                let est = self.cold_est.unwrap_or(2 * (n + self.q));
+                self.limit = self.s.max_iter.min(est + est / 2 + WARM_BUDGET);
+                st = self.iterate();
+                self.limit = self.s.max_iter;
+            }
+            if st == Status::MaxIterations && self.iter < self.s.max_iter {
+                self.restarted = true;
+                if let Err(st) = self.start(0) {
+                    return st;
+                }
+                let before = self.iter;
+                let st = self.iterate();
+                self.cold_est = Some(self.iter - before);
+                st
+            } else {
+                st
+            }
+        } else {
+            let st = self.iterate();
+            self.cold_est = Some(self.iter);
+            st
+        };
         while self.prox > 0.0 && status == Status::Solved {
             // Proximal point: stop when x no longer moves, else recentre at x.
             let (mut dx, mut xn) = (0.0f64, 0.0f64);
@@ -700,6 +731,70 @@ impl Kernel<'_> {
         status
     }
 
+    /// Factorizes H and builds the starting working set (equalities, then the usable
+    /// members of warm_id[..q_warm]), with x and multipliers of that set and negative
+    /// multipliers dropped.
+    fn start(&mut self, q_warm: usize) -> Result<(), Status> {
+        let (n, m) = (self.n, self.m);
+        self.q = 0;
+        self.nw = n;
+        self.w.slot.fill(NONE);
+        self.w.sl.fill(0.0);
+        self.w.bstate.fill(0);
+        self.w.rstate.fill(0);
+        self.w.uact.fill(0.0);
+        self.prox = 0.0;
+        let (ld, tol) = (self.cap, self.s.pivot_tol);
+        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
+        if factor == Factor::Singular && self.s.prox > 0.0 {
+            self.prox = self.s.prox;
+            self.w.xprev.fill(0.0);
+            self.w.feff.copy_from_slice(self.f);
+            factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
+        }
+        match factor {
+            Factor::Ok => {}
+            Factor::NotConvex => {
+                self.w.x.fill(0.0);
+                return Err(Status::NotConvex);
+            }
+            Factor::Singular => {
+                self.w.x.fill(0.0);
+                return Err(Status::NumericalError);
+            }
+        }
+        // Equalities first, then the warm members; dependent ones are skipped.
+        for c in 0..n + m {
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
+            {
+                self.equality_solve();
+                self.finish_duals();
+                return Err(Status::CapacityExceeded);
+            }
+        }
+        self.equalities = self.q;
+        self.usable = 0;
+        for k in 0..q_warm {
+            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
+            if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
+                continue;
+            }
+            let (lo, hi) = self.sides(c);
+            let usable = if side > 0 { finite(lo) } else { finite(hi) };
+            if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
+                self.usable += 1;
+                // Out of capacity, a warm member is only a hint: skip it.
+                self.add_forced(c, if side > 0 { 1 } else { -1 });
+            }
+        }
+        self.equality_solve();
+        while let Some(k) = self.most_negative_multiplier(0.0) {
+            self.drop_constraint(k);
+            self.equality_solve();
+        }
+        Ok(())
+    }
+
     /// The main loop: add the most violated constraint until none is violated.
     fn iterate(&mut self) -> Status {
         let n = self.n;
@@ -719,7 +814,7 @@ impl Kernel<'_> {
                 self.equality_solve_tracked();
                 let tol = self.s.dual_tol * self.max_multiplier().max(1.0);
                 if let Some(k) = self.most_negative_multiplier(tol) {
-                    if self.iter >= self.s.max_iter {
+                    if self.iter >= self.limit {
                         return Status::MaxIterations;
                     }
                     self.iter += 1;
@@ -737,7 +832,7 @@ impl Kernel<'_> {
             let nw = self.nw;
             let mut u_p = 0.0;
             loop {
-                if self.iter >= self.s.max_iter {
+                if self.iter >= self.limit {
                     return Status::MaxIterations;
                 }
                 self.iter += 1;
