@@ -168,11 +168,23 @@ pub(crate) fn cholesky_inverse(
         }
     }
     // In-place inverse, row by row: Linv[i][..i] = -(sum_k L[i][k] Linv[k][..=k]) / L[i][i].
+    // Rows k of Linv are zero beyond k: four rows k0..k0+4 touch t[..k0 + 4] only.
     for i in 0..n {
         let t = &mut tmp[..i];
         t.fill(0.0);
         let (done, row_i) = out.split_at_mut(i * ld);
-        for k in 0..i {
+        let quads = i / 4;
+        for b in 0..quads {
+            let k = 4 * b;
+            let c = [row_i[k], row_i[k + 1], row_i[k + 2], row_i[k + 3]];
+            let len = k + 4;
+            let r = |j: usize| &done[(k + j) * ld..(k + j) * ld + len];
+            let rows = t[..len].iter_mut().zip(r(0)).zip(r(1)).zip(r(2)).zip(r(3));
+            for ((((o, a), b), e), d) in rows {
+                *o += (c[0] * a + c[1] * b) + (c[2] * e + c[3] * d);
+            }
+        }
+        for k in 4 * quads..i {
             let lik = row_i[k];
             if lik != 0.0 {
                 axpy(lik, &done[k * ld..k * ld + k + 1], &mut t[..k + 1]);

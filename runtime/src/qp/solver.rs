@@ -56,7 +56,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 31] = [
+            let checks: [(&'static str, usize, usize); 33] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -88,6 +88,8 @@ impl<S: Storage> QpSolver<S> {
                 ("coord_row", w.coord_row.len(), cap),
                 ("sl", w.sl.len(), m),
                 ("due", w.due.len(), m),
+                ("hbound", w.hbound.len(), n),
+                ("hrow", w.hrow.len(), m),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -743,6 +745,8 @@ impl Kernel<'_> {
         self.w.bstate.fill(0);
         self.w.rstate.fill(0);
         self.w.uact.fill(0.0);
+        self.w.hbound.fill(f64::NAN);
+        self.w.hrow.fill(f64::NAN);
         self.prox = 0.0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
@@ -893,8 +897,11 @@ impl Kernel<'_> {
         }
     }
 
-    /// The most violated inactive constraint (violation relative to the row norm) and the
-    /// side to enforce; `usize::MAX` if x or a row value is not finite (overflow).
+    /// The most violated inactive constraint and the side to enforce; `usize::MAX` if x or a
+    /// row value is not finite (overflow). A constraint counts as violated by the tolerance
+    /// of [`Settings::primal_tol`]; among those, the largest violation in the H^-1 metric
+    /// (divided by `sqrt(c'H^-1 c)`, the scale of the dual step) is taken, as in DAQP: it
+    /// needs markedly fewer working-set changes than the Euclidean measure.
     fn most_violated(&mut self) -> Option<(usize, i8)> {
         let n = self.n;
         let tol = self.s.primal_tol;
@@ -909,14 +916,14 @@ impl Kernel<'_> {
                 return Some((usize::MAX, 0));
             }
             if finite(lo) && lo - v > tol * lo.abs().max(1.0) {
-                let viol = (lo - v) / lo.abs().max(1.0);
+                let viol = (lo - v) / self.hnorm_bound(i);
                 if viol > best {
                     best = viol;
                     arg = Some((i, 1));
                 }
             }
             if finite(hi) && v - hi > tol * hi.abs().max(1.0) {
-                let viol = (v - hi) / hi.abs().max(1.0);
+                let viol = (v - hi) / self.hnorm_bound(i);
                 if viol > best {
                     best = viol;
                     arg = Some((i, -1));
@@ -936,8 +943,6 @@ impl Kernel<'_> {
                 nd += 1;
             }
         }
-        let x = &self.w.x[..n];
-        let row = |i: usize| &self.A[i * n..(i + 1) * n];
         let mut k = 0;
         while k < nd {
             let mut idx = [0usize; 4];
@@ -946,7 +951,10 @@ impl Kernel<'_> {
             for j in take..4 {
                 idx[j] = idx[0];
             }
-            let vals = dot4(idx.map(row), x);
+            let vals = {
+                let row = |i: usize| &self.A[i * n..(i + 1) * n];
+                dot4(idx.map(row), &self.w.x[..n])
+            };
             for (&i, &ax) in idx[..take].iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
@@ -957,9 +965,9 @@ impl Kernel<'_> {
                 let mut margin = f64::INFINITY;
                 if finite(lo) {
                     margin = v - lo;
-                    if lo - v > 0.0 {
-                        let viol = (lo - v) / nrm.max(lo.abs());
-                        if viol > tol && viol > best {
+                    if (lo - v) / nrm.max(lo.abs()) > tol {
+                        let viol = (lo - v) / self.hnorm_row(i);
+                        if viol > best {
                             best = viol;
                             arg = Some((n + i, 1));
                         }
@@ -967,9 +975,9 @@ impl Kernel<'_> {
                 }
                 if finite(hi) {
                     margin = margin.min(hi - v);
-                    if v - hi > 0.0 {
-                        let viol = (v - hi) / nrm.max(hi.abs());
-                        if viol > tol && viol > best {
+                    if (v - hi) / nrm.max(hi.abs()) > tol {
+                        let viol = (v - hi) / self.hnorm_row(i);
+                        if viol > best {
                             best = viol;
                             arg = Some((n + i, -1));
                         }
@@ -980,6 +988,51 @@ impl Kernel<'_> {
             k += take;
         }
         arg
+    }
+
+    /// sqrt(e_j'H^-1 e_j) = |J'e_j| (J J' = H^-1 whatever the working set), cached per solve.
+    fn hnorm_bound(&mut self, j: usize) -> f64 {
+        let h = self.w.hbound[j];
+        if !h.is_nan() {
+            return h;
+        }
+        let (nw, ld) = (self.nw, self.cap);
+        let ss: f64 = (0..nw)
+            .map(|r| self.w.Jt[r * ld + j] * self.w.Jt[r * ld + j])
+            .sum();
+        let h = libm::sqrt(ss).max(f64::MIN_POSITIVE);
+        self.w.hbound[j] = h;
+        h
+    }
+
+    /// sqrt(a_i'H^-1 a_i + 1/rho_i) (the H_aug^-1 length of the augmented normal; no 1/rho
+    /// for a hard row), cached per solve.
+    fn hnorm_row(&mut self, i: usize) -> f64 {
+        let h = self.w.hrow[i];
+        if !h.is_nan() {
+            return h;
+        }
+        let (n, nw, ld) = (self.n, self.nw, self.cap);
+        let row = &self.A[i * n..(i + 1) * n];
+        let Jt = &*self.w.Jt;
+        let jr = |j: usize| &Jt[j * ld..j * ld + n];
+        let quads = nw / 4;
+        let mut ss = 0.0;
+        for b in 0..quads {
+            let j = 4 * b;
+            let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
+            ss += v.iter().map(|t| t * t).sum::<f64>();
+        }
+        for j in 4 * quads..nw {
+            let v = dot(jr(j), row);
+            ss += v * v;
+        }
+        if self.soft(i) {
+            ss += 1.0 / self.rho[i];
+        }
+        let h = libm::sqrt(ss).max(f64::MIN_POSITIVE);
+        self.w.hrow[i] = h;
+        h
     }
 
     /// d = J' (s c) for constraint c (a soft row's normal is [a_i; -1 at its coordinate],

@@ -33,7 +33,7 @@ pub struct QpDataRef<'a> {
 
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate n; rnorm, rthr, y, rstate, slot, sl, due m).
+/// bstate, hbound n; rnorm, rthr, y, rstate, slot, sl, due, hrow m).
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
@@ -59,6 +59,8 @@ pub struct Work<'a> {
     pub(crate) coord_row: &'a mut [usize],
     pub(crate) sl: &'a mut [f64],
     pub(crate) due: &'a mut [usize],
+    pub(crate) hbound: &'a mut [f64],
+    pub(crate) hrow: &'a mut [f64],
 }
 
 /// Read-only results kept in the workspace.
@@ -131,6 +133,8 @@ macro_rules! parts_impl {
                     coord_row: &mut self.coord_row[..],
                     sl: &mut self.sl[..],
                     due: &mut self.due[..],
+                    hbound: &mut self.hbound[..],
+                    hrow: &mut self.hrow[..],
                 },
             )
         }
@@ -170,7 +174,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (N^2 + 2 W^2 + N M + 8 M + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (N^2 + 2 W^2 + N M + 9 M + 4 N + 10 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
@@ -205,6 +209,8 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     coord_row: [usize; W],
     sl: [f64; M],
     due: [usize; M],
+    hbound: [f64; N],
+    hrow: [f64; M],
 }
 
 impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
@@ -242,6 +248,8 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             coord_row: [0; W],
             sl: [0.0; M],
             due: [0; M],
+            hbound: [0.0; N],
+            hrow: [0.0; M],
         }
     }
 }
@@ -322,6 +330,8 @@ mod vec_storage {
         coord_row: Vec<usize>,
         sl: Vec<f64>,
         due: Vec<usize>,
+        hbound: Vec<f64>,
+        hrow: Vec<f64>,
     }
 
     impl VecStorage {
@@ -369,6 +379,8 @@ mod vec_storage {
                 coord_row: vec![0; w],
                 sl: vec![0.0; m],
                 due: vec![0; m],
+                hbound: vec![0.0; n],
+                hrow: vec![0.0; m],
             }
         }
     }
