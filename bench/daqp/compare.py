@@ -1,16 +1,14 @@
 #!/usr/bin/env python3
-"""Solve QP exchange files with DAQP (and qpOASES if installed) and with the kernel.
+"""Solve QP exchange files with DAQP and with the kernel and compare time and objective.
 
 Each file is a dense QP in the project's exchange format (mpc-spec/src/exchange.rs):
 minimize 1/2 x'Px + q'x  s.t.  Gx <= h, Ax = b, lb <= x <= ub, |v| >= 1e20 unbounded.
 The kernel runs through `mpc-codegen qp solve FILE --json --repeat R` (a release build; cold
 solves of data already loaded: Cholesky, working set, everything but parsing). DAQP runs in
 process; its time is the C-measured setup + solve time (factorization included), median
-over R repeats. qpOASES (the `marinholab-solvers-qpoases` wheel: constraints and bounds as
-rows, no objective returned) is timed by wall clock around the Python call, so it includes
-the wrapper's conversions. Prints one table row per file and a median summary; exits 1 if
-a solver disagrees with the kernel on the status or, when both solved, on the objective
-beyond --obj-tol (relative).
+over R repeats (the Python call's wall time is printed too). Prints one table row per file
+and a median summary; exits 1 if DAQP disagrees with the kernel on the status or, when both
+solved, on the objective beyond --obj-tol (relative).
 """
 
 import argparse
@@ -28,11 +26,6 @@ try:
     import daqp
 except ImportError:  # pragma: no cover - reported to the user
     sys.exit("compare.py: DAQP is missing; `pip install daqp numpy`")
-
-try:
-    from marinholab.solvers import qpoases
-except ImportError:
-    qpoases = None
 
 INF = 1e20
 DAQP_INF = 1e30
@@ -110,36 +103,6 @@ def solve_daqp(qp, repeat):
     }
 
 
-def solve_qpoases(qp, repeat):
-    """qpOASES through the marinholab wrapper: Gx <= h and the finite bounds as rows."""
-    n = qp["P"].shape[0]
-    rows, rhs = [qp["G"]], [clip_inf(qp["h"], INF)]
-    eye = np.eye(n)
-    fin_u = qp["ub"] < INF
-    fin_l = qp["lb"] > -INF
-    rows += [eye[fin_u], -eye[fin_l]]
-    rhs += [qp["ub"][fin_u], -qp["lb"][fin_l]]
-    G = np.vstack(rows)
-    h = np.concatenate(rhs)
-    keep = h < INF
-    G, h = np.ascontiguousarray(G[keep]), h[keep]
-    Aeq = qp["A"] if qp["A"].shape[0] else None
-    beq = qp["b"] if qp["A"].shape[0] else None
-    walls, x = [], None
-    for _ in range(repeat):
-        solver = qpoases.Solver()  # a fresh (cold) solver per repeat
-        t = time.perf_counter()
-        x = solver.solve_quadratic_program(qp["P"], qp["q"], G, h, Aeq, beq)
-        walls.append(time.perf_counter() - t)
-    x = np.asarray(x, dtype=float).ravel()
-    ok = x.size == n and np.all(np.isfinite(x))
-    return {
-        "status": "solved" if ok else "failed",
-        "objective": objective(qp, x) if ok else float("nan"),
-        "wall_us": 1e6 * statistics.median(walls),
-    }
-
-
 def solve_kernel(cli, path, repeat):
     out = subprocess.run(
         cli + ["qp", "solve", str(path), "--json", "--repeat", str(repeat)],
@@ -176,7 +139,6 @@ def main():
         help="mpc-codegen binary (default: target/release/mpc-codegen, else on PATH)",
     )
     ap.add_argument("--obj-tol", type=float, default=1e-6, help="relative objective tolerance")
-    ap.add_argument("--no-qpoases", action="store_true", help="skip qpOASES")
     args = ap.parse_args()
 
     cli = args.cli
@@ -189,16 +151,12 @@ def main():
     for f in args.files:
         p = Path(f)
         files += sorted(p.glob("*.json")) if p.is_dir() else [p]
-    use_qpoases = qpoases is not None and not args.no_qpoases
 
     head = f"{'file':<28} {'n':>4} {'m':>4} {'kernel us':>10} {'it':>4} {'daqp us':>9} {'it':>4}"
-    head += f" {'daqp/kern':>9}"
-    if use_qpoases:
-        head += f" {'qpOASES us':>11}"
-    head += f" {'|dobj| rel':>10}"
+    head += f" {'daqp/kern':>9} {'daqp wall':>9} {'|dobj| rel':>10}"
     print(head)
     bad = 0
-    ratios, kern_t, daqp_t, qpo_t = [], [], [], []
+    ratios, kern_t, daqp_t = [], [], []
     for path in files:
         qp = load(path)
         n = qp["P"].shape[0]
@@ -208,11 +166,7 @@ def main():
         ok = agree(d, k, args.obj_tol)
         row = f"{qp['name'][:28]:<28} {n:>4} {m:>4} {k['time_us']:>10.1f} {k['iterations']:>4}"
         row += f" {d['time_us']:>9.1f} {d['iterations']:>4} {d['time_us'] / k['time_us']:>9.2f}"
-        if use_qpoases:
-            o = solve_qpoases(qp, args.repeat)
-            ok = ok and agree(o, k, args.obj_tol)
-            row += f" {o['wall_us']:>11.1f}"
-            qpo_t.append(o["wall_us"])
+        row += f" {d['wall_us']:>9.1f}"
         if k["status"] == "solved" and d["status"] == "solved":
             rel = abs(d["objective"] - k["objective"]) / (1.0 + abs(k["objective"]))
             row += f" {rel:>10.1e}"
@@ -229,8 +183,6 @@ def main():
         f"median over {len(files)} files: kernel {statistics.median(kern_t):.1f} us, "
         f"DAQP {statistics.median(daqp_t):.1f} us, DAQP/kernel {statistics.median(ratios):.2f}"
     )
-    if qpo_t:
-        summary += f", qpOASES {statistics.median(qpo_t):.1f} us (wall, cold)"
     print(summary)
     if bad:
         print(f"{bad} file(s) disagree", file=sys.stderr)
