@@ -56,7 +56,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 33] = [
+            let checks: [(&'static str, usize, usize); 35] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -67,6 +67,7 @@ impl<S: Storage> QpSolver<S> {
                 ("rho", data.rho.len(), m),
                 ("Jt", w.Jt.len(), cap * cap),
                 ("R", w.R.len(), cap * cap),
+                ("Li", w.Li.len(), n * n),
                 ("x", w.x.len(), cap),
                 ("d", w.d.len(), cap),
                 ("z", w.z.len(), cap),
@@ -90,6 +91,7 @@ impl<S: Storage> QpSolver<S> {
                 ("due", w.due.len(), m),
                 ("hbound", w.hbound.len(), n),
                 ("hrow", w.hrow.len(), m),
+                ("rthr_h", w.rthr_h.len(), m),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -336,6 +338,7 @@ impl<S: Storage> QpSolver<S> {
             usable: 0,
             restarted: false,
             path: 0.0,
+            hpath: 0.0,
             prox: 0.0,
             s: &self.settings,
             H: data.H,
@@ -388,6 +391,9 @@ struct Kernel<'a> {
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
     /// may be violated (+inf while it is in the working set or can never be violated).
     path: f64,
+    /// The same path length in the H metric (a step t z adds t |d2|), against which a row
+    /// whose H^-1 length is known has the second threshold `rthr_h` (-inf while unknown).
+    hpath: f64,
     /// The proximal weight in use (0: plain solve with f; else the linear term is feff).
     prox: f64,
     s: &'a Settings,
@@ -485,6 +491,8 @@ impl Kernel<'_> {
     /// Restarts the path: every inactive row that can be violated is due for evaluation.
     fn reset_path(&mut self) {
         self.path = 0.0;
+        self.hpath = 0.0;
+        self.w.rthr_h.fill(f64::NEG_INFINITY);
         for i in 0..self.m {
             let (lo, hi) = (self.l[i], self.u[i]);
             let never = self.w.rnorm[i] == 0.0 || (!finite(lo) && !finite(hi));
@@ -757,7 +765,11 @@ impl Kernel<'_> {
             factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
         }
         match factor {
-            Factor::Ok => {}
+            Factor::Ok => {
+                for j in 0..n {
+                    self.w.Li[j * n..(j + 1) * n].copy_from_slice(&self.w.Jt[j * ld..j * ld + n]);
+                }
+            }
             Factor::NotConvex => {
                 self.w.x.fill(0.0);
                 return Err(Status::NotConvex);
@@ -881,6 +893,7 @@ impl Kernel<'_> {
                     let z = &self.w.z[..nw];
                     axpy(t, z, &mut self.w.x[..nw]);
                     self.path += t * libm::sqrt(dot(z, z));
+                    self.hpath += t * libm::sqrt(zn);
                 }
                 for j in 0..q {
                     self.w.uact[j] -= t * self.w.r[j];
@@ -930,15 +943,15 @@ impl Kernel<'_> {
                 }
             }
         }
-        if !self.path.is_finite() {
+        if !(self.path.is_finite() && self.hpath.is_finite()) {
             self.reset_path();
         }
-        let path = self.path;
-        // Rows that may be violated (rthr is never NaN: set from finite values only), then
-        // their values, four rows per pass over x.
+        let (path, hpath) = (self.path, self.hpath);
+        // Rows that may be violated by both bounds (the thresholds are never NaN: set from
+        // finite values only), then their values, four rows per pass over x.
         let mut nd = 0;
-        for (i, &t) in self.w.rthr.iter().enumerate() {
-            if t <= path {
+        for (i, (&t, &th)) in self.w.rthr.iter().zip(self.w.rthr_h.iter()).enumerate() {
+            if t <= path && th <= hpath {
                 self.w.due[nd] = i;
                 nd += 1;
             }
@@ -984,6 +997,10 @@ impl Kernel<'_> {
                     }
                 }
                 self.w.rthr[i] = path + margin / nrm;
+                let h = self.w.hrow[i];
+                if !h.is_nan() {
+                    self.w.rthr_h[i] = hpath + margin / h;
+                }
             }
             k += take;
         }
@@ -1006,25 +1023,27 @@ impl Kernel<'_> {
     }
 
     /// sqrt(a_i'H^-1 a_i + 1/rho_i) (the H_aug^-1 length of the augmented normal; no 1/rho
-    /// for a hard row), cached per solve.
+    /// for a hard row) from the copy of L^-1, cached per solve.
     fn hnorm_row(&mut self, i: usize) -> f64 {
         let h = self.w.hrow[i];
         if !h.is_nan() {
             return h;
         }
-        let (n, nw, ld) = (self.n, self.nw, self.cap);
+        // |L^-1 a|^2; row j of L^-1 is zero beyond j, so rows j..j+4 need a[..j + 4] only.
+        let n = self.n;
         let row = &self.A[i * n..(i + 1) * n];
-        let Jt = &*self.w.Jt;
-        let jr = |j: usize| &Jt[j * ld..j * ld + n];
-        let quads = nw / 4;
+        let Li = &*self.w.Li;
+        let quads = n / 4;
         let mut ss = 0.0;
         for b in 0..quads {
             let j = 4 * b;
-            let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
+            let len = j + 4;
+            let r = |k: usize| &Li[(j + k) * n..(j + k) * n + len];
+            let v = dot4([r(0), r(1), r(2), r(3)], &row[..len]);
             ss += v.iter().map(|t| t * t).sum::<f64>();
         }
-        for j in 4 * quads..nw {
-            let v = dot(jr(j), row);
+        for j in 4 * quads..n {
+            let v = dot(&Li[j * n..j * n + j + 1], &row[..j + 1]);
             ss += v * v;
         }
         if self.soft(i) {
@@ -1211,6 +1230,21 @@ impl Kernel<'_> {
             .map(|(a, b)| (a - b) * (a - b))
             .sum();
         self.path += libm::sqrt(jump);
+        // The jump in the H_aug metric, from the lower triangle of H (z becomes the jump).
+        let (n, prox) = (self.n, self.prox);
+        for (zj, xj) in self.w.z[..nw].iter_mut().zip(self.w.x[..nw].iter()) {
+            *zj = xj - *zj;
+        }
+        let z = &*self.w.z;
+        let mut hj = 0.0;
+        for i in 0..n {
+            let row = &self.H[i * n..i * n + i];
+            hj += z[i] * (2.0 * dot(row, &z[..i]) + (self.H[i * n + i] + prox) * z[i]);
+        }
+        for t in n..nw {
+            hj += self.rho[self.w.coord_row[t]] * z[t] * z[t];
+        }
+        self.hpath += libm::sqrt(hj.max(0.0));
     }
 
     fn max_multiplier(&self) -> f64 {

@@ -31,13 +31,14 @@ pub struct QpDataRef<'a> {
     pub rho: &'a [f64],
 }
 
-/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W;
+/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate, hbound n; rnorm, rthr, y, rstate, slot, sl, due, hrow m).
+/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow m).
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
     pub(crate) R: &'a mut [f64],
+    pub(crate) Li: &'a mut [f64],
     pub(crate) x: &'a mut [f64],
     pub(crate) d: &'a mut [f64],
     pub(crate) z: &'a mut [f64],
@@ -61,6 +62,7 @@ pub struct Work<'a> {
     pub(crate) due: &'a mut [usize],
     pub(crate) hbound: &'a mut [f64],
     pub(crate) hrow: &'a mut [f64],
+    pub(crate) rthr_h: &'a mut [f64],
 }
 
 /// Read-only results kept in the workspace.
@@ -112,6 +114,7 @@ macro_rules! parts_impl {
                 Work {
                     Jt: $flat!(mut self.Jt),
                     R: $flat!(mut self.R),
+                    Li: $flat!(mut self.Li),
                     x: &mut self.x[..],
                     d: &mut self.d[..],
                     z: &mut self.z[..],
@@ -135,6 +138,7 @@ macro_rules! parts_impl {
                     due: &mut self.due[..],
                     hbound: &mut self.hbound[..],
                     hrow: &mut self.hrow[..],
+                    rthr_h: &mut self.rthr_h[..],
                 },
             )
         }
@@ -174,7 +178,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (N^2 + 2 W^2 + N M + 9 M + 4 N + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (2 N^2 + 2 W^2 + N M + 10 M + 4 N + 10 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
@@ -188,6 +192,7 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     rho: [f64; M],
     Jt: [[f64; W]; W],
     R: [[f64; W]; W],
+    Li: [[f64; N]; N],
     x: [f64; W],
     d: [f64; W],
     z: [f64; W],
@@ -211,6 +216,7 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     due: [usize; M],
     hbound: [f64; N],
     hrow: [f64; M],
+    rthr_h: [f64; M],
 }
 
 impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
@@ -227,6 +233,7 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             rho: [super::HARD; M],
             Jt: [[0.0; W]; W],
             R: [[0.0; W]; W],
+            Li: [[0.0; N]; N],
             x: [0.0; W],
             d: [0.0; W],
             z: [0.0; W],
@@ -250,6 +257,7 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             due: [0; M],
             hbound: [0.0; N],
             hrow: [0.0; M],
+            rthr_h: [0.0; M],
         }
     }
 }
@@ -309,6 +317,7 @@ mod vec_storage {
         rho: Vec<f64>,
         Jt: Vec<f64>,
         R: Vec<f64>,
+        Li: Vec<f64>,
         x: Vec<f64>,
         d: Vec<f64>,
         z: Vec<f64>,
@@ -332,6 +341,7 @@ mod vec_storage {
         due: Vec<usize>,
         hbound: Vec<f64>,
         hrow: Vec<f64>,
+        rthr_h: Vec<f64>,
     }
 
     impl VecStorage {
@@ -358,6 +368,7 @@ mod vec_storage {
                 rho: vec![crate::qp::HARD; m],
                 Jt: vec![0.0; w * w],
                 R: vec![0.0; w * w],
+                Li: vec![0.0; n * n],
                 x: vec![0.0; w],
                 d: vec![0.0; w],
                 z: vec![0.0; w],
@@ -381,6 +392,7 @@ mod vec_storage {
                 due: vec![0; m],
                 hbound: vec![0.0; n],
                 hrow: vec![0.0; m],
+                rthr_h: vec![0.0; m],
             }
         }
     }
