@@ -12,7 +12,11 @@
 //! normals N are kept as J'N = [R; 0] (R upper triangular), updated by Givens rotations in
 //! O(n^2) per working-set change. Bounds use their unit normals (a row of J) instead of dense
 //! rows. A linearly dependent new normal makes a pure dual ("partial") step that drops a
-//! constraint, or proves infeasibility.
+//! constraint, or proves infeasibility. The entering constraint is the most violated one in
+//! the H^-1 metric (violation / sqrt(c'H^-1 c), as in DAQP), which makes the iterations
+//! independent of the units of x; rows are only re-evaluated once the path x has travelled
+//! could have reached them. A warm start that goes badly restarts cold
+//! ([`QpSolver::solve_warm`]).
 //!
 //! # Soft rows
 //!
