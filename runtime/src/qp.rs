@@ -9,14 +9,14 @@
 //! with H symmetric positive definite (only its lower triangle is read), A dense row-major.
 //! A side with |v| >= 1e20 is infinite; `l = u` (or `lb = ub`) is an equality, which stays in
 //! the working set. Per solve: one Cholesky factorization H = LL', then J = L^-T; the active
-//! normals N are kept as J'N = [R; 0] (R upper triangular), updated by Givens rotations in
-//! O(n^2) per working-set change. Bounds use their unit normals (a row of J) instead of dense
-//! rows. A linearly dependent new normal makes a pure dual ("partial") step that drops a
-//! constraint, or proves infeasibility. The entering constraint is the most violated one in
-//! the H^-1 metric (violation / sqrt(c'H^-1 c), as in DAQP), which makes the iterations
-//! independent of the units of x; rows are only re-evaluated once the path x has travelled
-//! could have reached them. A warm start that goes badly restarts cold
-//! ([`QpSolver::solve_warm`]).
+//! normals N are kept as J'N = [R; 0] (R upper triangular), updated by a Householder
+//! reflection (add) or Givens rotations (drop) in O(n^2) per working-set change. Bounds use
+//! their unit normals (a row of J) instead of dense rows. A linearly dependent new normal
+//! makes a pure dual ("partial") step that drops a constraint, or proves infeasibility. The
+//! entering constraint is the most violated one in the H^-1 metric (violation divided by
+//! sqrt(c'H^-1 c), as in DAQP), which makes the iterations independent of the units of x; a
+//! row is only re-evaluated once the path x has travelled since its last evaluation could
+//! have reached a side. A warm start that goes badly restarts cold ([`QpSolver::solve_warm`]).
 //!
 //! # Soft rows
 //!
