@@ -11,12 +11,16 @@
 //! `coord_row` the inverse). Jt and R have row stride W (the capacity); only the leading
 //! `nw` columns of Jt and entries of x, d, z are live.
 
-use super::linalg::{Factor, axpy, cholesky_inverse, dot, rotate, two_rows};
+use super::linalg::{Factor, axpy, cholesky_inverse, combine_rows, dot, dot4, rotate, two_rows};
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
 
 /// `slot[i]` of a row without a slack coordinate.
 const NONE: usize = usize::MAX;
+
+/// Working-set changes a warm start may take beyond 1.5 times the cost estimate of a cold
+/// start before the solve restarts cold.
+const WARM_BUDGET: usize = 10;
 
 /// The dense QP solver over a storage `S` (see the module docs of [`super`]).
 #[derive(Debug)]
@@ -32,6 +36,9 @@ pub struct QpSolver<S: Storage> {
     /// Working dimension at the end of the last solve.
     nw: usize,
     iterations: usize,
+    /// Working-set changes of the last cold start (the warm budget's estimate).
+    cold_iterations: Option<usize>,
+    restarted: bool,
     status: Status,
     objective: f64,
 }
@@ -49,7 +56,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 31] = [
+            let checks: [(&'static str, usize, usize); 35] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -60,6 +67,7 @@ impl<S: Storage> QpSolver<S> {
                 ("rho", data.rho.len(), m),
                 ("Jt", w.Jt.len(), cap * cap),
                 ("R", w.R.len(), cap * cap),
+                ("Li", w.Li.len(), n * n),
                 ("x", w.x.len(), cap),
                 ("d", w.d.len(), cap),
                 ("z", w.z.len(), cap),
@@ -73,14 +81,17 @@ impl<S: Storage> QpSolver<S> {
                 ("warm_id", w.warm_id.len(), cap),
                 ("warm_side", w.warm_side.len(), cap),
                 ("bstate", w.bstate.len(), n),
-                ("Ax", w.Ax.len(), m),
                 ("rnorm", w.rnorm.len(), m),
-                ("rpath", w.rpath.len(), m),
+                ("rthr", w.rthr.len(), m),
                 ("y", w.y.len(), m),
                 ("rstate", w.rstate.len(), m),
                 ("slot", w.slot.len(), m),
                 ("coord_row", w.coord_row.len(), cap),
                 ("sl", w.sl.len(), m),
+                ("due", w.due.len(), m),
+                ("hbound", w.hbound.len(), n),
+                ("hrow", w.hrow.len(), m),
+                ("rthr_h", w.rthr_h.len(), m),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -101,6 +112,8 @@ impl<S: Storage> QpSolver<S> {
             q: 0,
             nw: n,
             iterations: 0,
+            cold_iterations: None,
+            restarted: false,
             status: Status::Unsolved,
             objective: f64::NAN,
         })
@@ -215,6 +228,15 @@ impl<S: Storage> QpSolver<S> {
     pub fn iterations(&self) -> usize {
         self.iterations
     }
+    /// Working-set changes of the most recent cold start (a [`Self::solve`] or a warm start
+    /// that restarted cold): the estimate that bounds the repair of a warm start.
+    pub fn cold_iterations(&self) -> Option<usize> {
+        self.cold_iterations
+    }
+    /// The last [`Self::solve_warm`] abandoned its working set and restarted cold.
+    pub fn warm_restarted(&self) -> bool {
+        self.restarted
+    }
     /// 1/2 x'Hx + f'x + sum rho_i/2 s_i^2 at [`Self::x`], [`Self::slacks`] (NaN before a
     /// solve or after invalid input).
     pub fn objective(&self) -> f64 {
@@ -291,7 +313,10 @@ impl<S: Storage> QpSolver<S> {
 
     /// Warm start from the stored working set (the previous solve's, or
     /// [`Self::set_working_set`]'s). Members that are dependent, refer to an infinite side or
-    /// have negative multipliers are dropped first.
+    /// have negative multipliers are dropped first. A set that loses more than half its
+    /// usable members that way, or whose repair takes more than 1.5 times the last cold
+    /// start's iterations plus 10, is abandoned for a cold start ([`Self::warm_restarted`];
+    /// the iterations of both phases count).
     pub fn solve_warm(&mut self) -> Status {
         self.run(true)
     }
@@ -307,7 +332,13 @@ impl<S: Storage> QpSolver<S> {
             nw: n,
             q: 0,
             iter: 0,
+            limit: self.settings.max_iter,
+            cold_est: self.cold_iterations,
+            equalities: 0,
+            usable: 0,
+            restarted: false,
             path: 0.0,
+            hpath: 0.0,
             prox: 0.0,
             s: &self.settings,
             H: data.H,
@@ -324,6 +355,8 @@ impl<S: Storage> QpSolver<S> {
         self.q = k.q;
         self.nw = k.nw;
         self.iterations = k.iter;
+        self.cold_iterations = k.cold_est;
+        self.restarted = k.restarted;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
             _ => k.objective(),
@@ -343,10 +376,24 @@ struct Kernel<'a> {
     nw: usize,
     q: usize,
     iter: usize,
+    /// Iteration cap of the current phase (a warm phase has a budget below max_iter).
+    limit: usize,
+    /// Estimated working-set changes of a cold start (the last cold run's).
+    cold_est: Option<usize>,
+    /// Members of the starting working set that are equalities.
+    equalities: usize,
+    /// Warm members with a usable side and normal.
+    usable: usize,
+    /// The warm start was abandoned for a cold one.
+    restarted: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
-    /// its augmented norm) cannot be violated.
+    /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
+    /// may be violated (+inf while it is in the working set or can never be violated).
     path: f64,
+    /// The same path length in the H metric (a step t z adds t |d2|), against which a row
+    /// whose H^-1 length is known has the second threshold `rthr_h` (-inf while unknown).
+    hpath: f64,
     /// The proximal weight in use (0: plain solve with f; else the linear term is feff).
     prox: f64,
     s: &'a Settings,
@@ -359,6 +406,13 @@ struct Kernel<'a> {
     u: &'a [f64],
     rho: &'a [f64],
     w: Work<'a>,
+}
+
+/// A sum of squares below 1e38 bounds every entry below 1e19 (finite in the sense of
+/// [`INFINITY`]); false for NaN.
+#[inline]
+fn entries_below_1e19(sum_sq: f64) -> bool {
+    sum_sq < 1e38
 }
 
 #[inline]
@@ -424,7 +478,29 @@ impl Kernel<'_> {
         if c < self.n {
             self.w.bstate[c] = v;
         } else {
-            self.w.rstate[c - self.n] = v;
+            let i = c - self.n;
+            self.w.rstate[i] = v;
+            self.w.rthr[i] = if v != 0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
+        }
+    }
+
+    /// Restarts the path: every inactive row that can be violated is due for evaluation.
+    fn reset_path(&mut self) {
+        self.path = 0.0;
+        self.hpath = 0.0;
+        self.w.rthr_h.fill(f64::NEG_INFINITY);
+        for i in 0..self.m {
+            let (lo, hi) = (self.l[i], self.u[i]);
+            let never = self.w.rnorm[i] == 0.0 || (!finite(lo) && !finite(hi));
+            self.w.rthr[i] = if never || self.w.rstate[i] != 0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
         }
     }
 
@@ -511,13 +587,14 @@ impl Kernel<'_> {
     fn validate(&mut self) -> Result<Option<Active>, Status> {
         let n = self.n;
         for i in 0..n {
-            for j in 0..=i {
-                if !finite(self.H[i * n + j]) {
-                    return Err(Status::InvalidInput(InputError::NonFiniteHessian {
-                        row: i,
-                        col: j,
-                    }));
-                }
+            let row = &self.H[i * n..i * n + i + 1];
+            if !entries_below_1e19(dot(row, row))
+                && let Some(j) = row.iter().position(|v| !finite(*v))
+            {
+                return Err(Status::InvalidInput(InputError::NonFiniteHessian {
+                    row: i,
+                    col: j,
+                }));
             }
             if !finite(self.f[i]) {
                 return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
@@ -543,14 +620,18 @@ impl Kernel<'_> {
                 return Err(Status::InvalidInput(InputError::InvalidPenalty(i)));
             }
             let row = &self.A[i * n..(i + 1) * n];
-            if let Some(j) = row.iter().position(|v| !finite(*v)) {
+            let ss = dot(row, row);
+            // Else (also for NaN) look for the culprit.
+            if !entries_below_1e19(ss)
+                && let Some(j) = row.iter().position(|v| !finite(*v))
+            {
                 return Err(Status::InvalidInput(InputError::NonFiniteRow {
                     row: i,
                     col: j,
                 }));
             }
             let soft = rho < INFINITY;
-            let nrm = libm::sqrt(dot(row, row) + if soft { 1.0 } else { 0.0 });
+            let nrm = libm::sqrt(ss + if soft { 1.0 } else { 0.0 });
             self.w.rnorm[i] = nrm;
             if nrm == 0.0 && zero_row.is_none() {
                 let tol = self.s.primal_tol;
@@ -571,19 +652,13 @@ impl Kernel<'_> {
     }
 
     fn solve(&mut self, q_warm: usize) -> Status {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         // The warm list survives in warm_*; the working set is rebuilt from scratch.
         self.w.warm_id[..q_warm].copy_from_slice(&self.w.act_id[..q_warm]);
         self.w.warm_side[..q_warm].copy_from_slice(&self.w.act_side[..q_warm]);
-        self.q = 0;
-        self.nw = n;
-        self.w.slot.fill(NONE);
-        self.w.sl.fill(0.0);
-        self.w.bstate.fill(0);
-        self.w.rstate.fill(0);
         self.w.y.fill(0.0);
         self.w.zb.fill(0.0);
-        self.w.uact.fill(0.0);
+        self.w.sl.fill(0.0);
         let zero_row = match self.validate() {
             Ok(z) => z,
             Err(st) => {
@@ -591,57 +666,44 @@ impl Kernel<'_> {
                 return st;
             }
         };
-        self.prox = 0.0;
-        let (ld, tol) = (self.cap, self.s.pivot_tol);
-        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
-        if factor == Factor::Singular && self.s.prox > 0.0 {
-            self.prox = self.s.prox;
-            self.w.xprev.fill(0.0);
-            self.w.feff.copy_from_slice(self.f);
-            factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
-        }
-        match factor {
-            Factor::Ok => {}
-            Factor::NotConvex => {
-                self.w.x.fill(0.0);
-                return Status::NotConvex;
-            }
-            Factor::Singular => {
-                self.w.x.fill(0.0);
-                return Status::NumericalError;
-            }
-        }
-        // Equalities first, then the warm members; dependent ones are skipped.
-        for c in 0..n + m {
-            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
-            {
-                self.equality_solve();
-                self.finish_duals();
-                return Status::CapacityExceeded;
-            }
-        }
-        for k in 0..q_warm {
-            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
-            if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
-                continue;
-            }
-            let (lo, hi) = self.sides(c);
-            let usable = if side > 0 { finite(lo) } else { finite(hi) };
-            if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
-                // Out of capacity, a warm member is only a hint: skip it.
-                self.add_forced(c, if side > 0 { 1 } else { -1 });
-            }
-        }
-        self.equality_solve();
-        while let Some(k) = self.most_negative_multiplier(0.0) {
-            self.drop_constraint(k);
-            self.equality_solve();
+        if let Err(st) = self.start(q_warm) {
+            return st;
         }
         if let Some(a) = zero_row {
             self.finish_duals();
             return Status::PrimalInfeasible { blocking: a };
         }
-        let mut status = self.iterate();
+        // A warm set far from the solution can cost more working-set changes than a cold
+        // start (each wrong member is dropped again, degenerate repairs can stall). If fewer
+        // than half of its usable members survive the multiplier check, or the repair takes
+        // more changes than 1.5 times a cold start's estimate ([`QpSolver::cold_iterations`]
+        // of the last cold run, else 2 (n + members)) plus 10, the solve restarts cold.
+        let mut status = if q_warm > 0 {
+            let kept = self.q - self.equalities;
+            let mut st = Status::MaxIterations;
+            if 2 * kept >= self.usable {
+                let est = self.cold_est.unwrap_or(2 * (n + self.q));
+                self.limit = self.s.max_iter.min(est + est / 2 + WARM_BUDGET);
+                st = self.iterate();
+                self.limit = self.s.max_iter;
+            }
+            if st == Status::MaxIterations && self.iter < self.s.max_iter {
+                self.restarted = true;
+                if let Err(st) = self.start(0) {
+                    return st;
+                }
+                let before = self.iter;
+                let st = self.iterate();
+                self.cold_est = Some(self.iter - before);
+                st
+            } else {
+                st
+            }
+        } else {
+            let st = self.iterate();
+            self.cold_est = Some(self.iter);
+            st
+        };
         while self.prox > 0.0 && status == Status::Solved {
             // Proximal point: stop when x no longer moves, else recentre at x.
             let (mut dx, mut xn) = (0.0f64, 0.0f64);
@@ -679,13 +741,81 @@ impl Kernel<'_> {
         status
     }
 
+    /// Factorizes H and builds the starting working set (equalities, then the usable
+    /// members of warm_id[..q_warm]), with x and multipliers of that set and negative
+    /// multipliers dropped.
+    fn start(&mut self, q_warm: usize) -> Result<(), Status> {
+        let (n, m) = (self.n, self.m);
+        self.q = 0;
+        self.nw = n;
+        self.w.slot.fill(NONE);
+        self.w.sl.fill(0.0);
+        self.w.bstate.fill(0);
+        self.w.rstate.fill(0);
+        self.w.uact.fill(0.0);
+        self.w.hbound.fill(f64::NAN);
+        self.w.hrow.fill(f64::NAN);
+        self.prox = 0.0;
+        let (ld, tol) = (self.cap, self.s.pivot_tol);
+        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
+        if factor == Factor::Singular && self.s.prox > 0.0 {
+            self.prox = self.s.prox;
+            self.w.xprev.fill(0.0);
+            self.w.feff.copy_from_slice(self.f);
+            factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
+        }
+        match factor {
+            Factor::Ok => {
+                for j in 0..n {
+                    self.w.Li[j * n..(j + 1) * n].copy_from_slice(&self.w.Jt[j * ld..j * ld + n]);
+                }
+            }
+            Factor::NotConvex => {
+                self.w.x.fill(0.0);
+                return Err(Status::NotConvex);
+            }
+            Factor::Singular => {
+                self.w.x.fill(0.0);
+                return Err(Status::NumericalError);
+            }
+        }
+        // Equalities first, then the warm members; dependent ones are skipped.
+        for c in 0..n + m {
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
+            {
+                self.equality_solve();
+                self.finish_duals();
+                return Err(Status::CapacityExceeded);
+            }
+        }
+        self.equalities = self.q;
+        self.usable = 0;
+        for k in 0..q_warm {
+            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
+            if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
+                continue;
+            }
+            let (lo, hi) = self.sides(c);
+            let usable = if side > 0 { finite(lo) } else { finite(hi) };
+            if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
+                self.usable += 1;
+                // Out of capacity, a warm member is only a hint: skip it.
+                self.add_forced(c, if side > 0 { 1 } else { -1 });
+            }
+        }
+        self.equality_solve();
+        while let Some(k) = self.most_negative_multiplier(0.0) {
+            self.drop_constraint(k);
+            self.equality_solve();
+        }
+        Ok(())
+    }
+
     /// The main loop: add the most violated constraint until none is violated.
     fn iterate(&mut self) -> Status {
         let n = self.n;
-        let ld = self.cap;
         let mut refined = false;
-        self.path = 0.0;
-        self.w.rpath.fill(f64::NEG_INFINITY);
+        self.reset_path();
         loop {
             let found = self.most_violated();
             if let Some((usize::MAX, _)) = found {
@@ -700,7 +830,7 @@ impl Kernel<'_> {
                 self.equality_solve_tracked();
                 let tol = self.s.dual_tol * self.max_multiplier().max(1.0);
                 if let Some(k) = self.most_negative_multiplier(tol) {
-                    if self.iter >= self.s.max_iter {
+                    if self.iter >= self.limit {
                         return Status::MaxIterations;
                     }
                     self.iter += 1;
@@ -718,22 +848,14 @@ impl Kernel<'_> {
             let nw = self.nw;
             let mut u_p = 0.0;
             loop {
-                if self.iter >= self.s.max_iter {
+                if self.iter >= self.limit {
                     return Status::MaxIterations;
                 }
                 self.iter += 1;
                 let dn = self.normal_in_j(p, side);
                 let q = self.q;
                 // z = J2 d2 (the primal direction), r = R^-1 d1 (the dual direction).
-                let zn: f64 = self.w.d[q..nw].iter().map(|v| v * v).sum();
-                let z = &mut self.w.z[..nw];
-                z.fill(0.0);
-                for j in q..nw {
-                    let dj = self.w.d[j];
-                    if dj != 0.0 {
-                        axpy(dj, &self.w.Jt[j * ld..j * ld + nw], z);
-                    }
-                }
+                let zn = self.primal_direction();
                 self.back_substitute_d();
                 let rmax = self.w.r[..q].iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 let rtol = self.s.dual_tol * rmax.max(1.0);
@@ -771,6 +893,7 @@ impl Kernel<'_> {
                     let z = &self.w.z[..nw];
                     axpy(t, z, &mut self.w.x[..nw]);
                     self.path += t * libm::sqrt(dot(z, z));
+                    self.hpath += t * libm::sqrt(zn);
                 }
                 for j in 0..q {
                     self.w.uact[j] -= t * self.w.r[j];
@@ -787,10 +910,13 @@ impl Kernel<'_> {
         }
     }
 
-    /// The most violated inactive constraint (violation relative to the row norm) and the
-    /// side to enforce; `usize::MAX` if x or a row value is not finite (overflow).
+    /// The most violated inactive constraint and the side to enforce; `usize::MAX` if x or a
+    /// row value is not finite (overflow). A constraint counts as violated by the tolerance
+    /// of [`Settings::primal_tol`]; among those, the largest violation in the H^-1 metric
+    /// (divided by `sqrt(c'H^-1 c)`, the scale of the dual step) is taken, as in DAQP: it
+    /// needs markedly fewer working-set changes than the Euclidean measure.
     fn most_violated(&mut self) -> Option<(usize, i8)> {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         let tol = self.s.primal_tol;
         let mut best = 0.0;
         let mut arg = None;
@@ -803,67 +929,129 @@ impl Kernel<'_> {
                 return Some((usize::MAX, 0));
             }
             if finite(lo) && lo - v > tol * lo.abs().max(1.0) {
-                let viol = (lo - v) / lo.abs().max(1.0);
+                let viol = (lo - v) / self.hnorm_bound(i);
                 if viol > best {
                     best = viol;
                     arg = Some((i, 1));
                 }
             }
             if finite(hi) && v - hi > tol * hi.abs().max(1.0) {
-                let viol = (v - hi) / hi.abs().max(1.0);
+                let viol = (v - hi) / self.hnorm_bound(i);
                 if viol > best {
                     best = viol;
                     arg = Some((i, -1));
                 }
             }
         }
-        for i in 0..m {
-            if self.w.rstate[i] != 0 {
-                continue;
+        if !(self.path.is_finite() && self.hpath.is_finite()) {
+            self.reset_path();
+        }
+        let (path, hpath) = (self.path, self.hpath);
+        // Rows that may be violated by both bounds (the thresholds are never NaN: set from
+        // finite values only), then their values, four rows per pass over x.
+        let mut nd = 0;
+        for (i, (&t, &th)) in self.w.rthr.iter().zip(self.w.rthr_h.iter()).enumerate() {
+            if t <= path && th <= hpath {
+                self.w.due[nd] = i;
+                nd += 1;
             }
-            let nrm = self.w.rnorm[i];
-            let (lo, hi) = (self.l[i], self.u[i]);
-            if nrm == 0.0 || (!finite(lo) && !finite(hi)) {
-                continue;
+        }
+        let mut k = 0;
+        while k < nd {
+            let mut idx = [0usize; 4];
+            let take = (nd - k).min(4);
+            idx[..take].copy_from_slice(&self.w.due[k..k + take]);
+            for j in take..4 {
+                idx[j] = idx[0];
             }
-            let since = self.path - self.w.rpath[i];
-            if since.is_finite() {
-                let v = self.w.Ax[i];
+            let vals = {
+                let row = |i: usize| &self.A[i * n..(i + 1) * n];
+                dot4(idx.map(row), &self.w.x[..n])
+            };
+            for (&i, &ax) in idx[..take].iter().zip(&vals) {
+                let t = self.w.slot[i];
+                let v = if t == NONE { ax } else { ax - self.w.x[t] };
+                if !v.is_finite() {
+                    return Some((usize::MAX, 0));
+                }
+                let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
                 let mut margin = f64::INFINITY;
                 if finite(lo) {
                     margin = v - lo;
+                    if (lo - v) / nrm.max(lo.abs()) > tol {
+                        let viol = (lo - v) / self.hnorm_row(i);
+                        if viol > best {
+                            best = viol;
+                            arg = Some((n + i, 1));
+                        }
+                    }
                 }
                 if finite(hi) {
                     margin = margin.min(hi - v);
+                    if (v - hi) / nrm.max(hi.abs()) > tol {
+                        let viol = (v - hi) / self.hnorm_row(i);
+                        if viol > best {
+                            best = viol;
+                            arg = Some((n + i, -1));
+                        }
+                    }
                 }
-                if margin > since * nrm {
-                    continue;
-                }
-            }
-            let v = self.row_value(i);
-            if !v.is_finite() {
-                return Some((usize::MAX, 0));
-            }
-            self.w.Ax[i] = v;
-            self.w.rpath[i] = self.path;
-            if finite(lo) && lo - v > 0.0 {
-                let scale = nrm.max(lo.abs());
-                let viol = (lo - v) / scale;
-                if viol > tol && viol > best {
-                    best = viol;
-                    arg = Some((n + i, 1));
+                self.w.rthr[i] = path + margin / nrm;
+                let h = self.w.hrow[i];
+                if !h.is_nan() {
+                    self.w.rthr_h[i] = hpath + margin / h;
                 }
             }
-            if finite(hi) && v - hi > 0.0 {
-                let scale = nrm.max(hi.abs());
-                let viol = (v - hi) / scale;
-                if viol > tol && viol > best {
-                    best = viol;
-                    arg = Some((n + i, -1));
-                }
-            }
+            k += take;
         }
         arg
+    }
+
+    /// sqrt(e_j'H^-1 e_j) = |J'e_j| (J J' = H^-1 whatever the working set), cached per solve.
+    fn hnorm_bound(&mut self, j: usize) -> f64 {
+        let h = self.w.hbound[j];
+        if !h.is_nan() {
+            return h;
+        }
+        let (nw, ld) = (self.nw, self.cap);
+        let ss: f64 = (0..nw)
+            .map(|r| self.w.Jt[r * ld + j] * self.w.Jt[r * ld + j])
+            .sum();
+        let h = libm::sqrt(ss).max(f64::MIN_POSITIVE);
+        self.w.hbound[j] = h;
+        h
+    }
+
+    /// sqrt(a_i'H^-1 a_i + 1/rho_i) (the H_aug^-1 length of the augmented normal; no 1/rho
+    /// for a hard row) from the copy of L^-1, cached per solve.
+    fn hnorm_row(&mut self, i: usize) -> f64 {
+        let h = self.w.hrow[i];
+        if !h.is_nan() {
+            return h;
+        }
+        // |L^-1 a|^2; row j of L^-1 is zero beyond j, so rows j..j+4 need a[..j + 4] only.
+        let n = self.n;
+        let row = &self.A[i * n..(i + 1) * n];
+        let Li = &*self.w.Li;
+        let quads = n / 4;
+        let mut ss = 0.0;
+        for b in 0..quads {
+            let j = 4 * b;
+            let len = j + 4;
+            let r = |k: usize| &Li[(j + k) * n..(j + k) * n + len];
+            let v = dot4([r(0), r(1), r(2), r(3)], &row[..len]);
+            ss += v.iter().map(|t| t * t).sum::<f64>();
+        }
+        for j in 4 * quads..n {
+            let v = dot(&Li[j * n..j * n + j + 1], &row[..j + 1]);
+            ss += v * v;
+        }
+        if self.soft(i) {
+            ss += 1.0 / self.rho[i];
+        }
+        let h = libm::sqrt(ss).max(f64::MIN_POSITIVE);
+        self.w.hrow[i] = h;
+        h
     }
 
     /// d = J' (s c) for constraint c (a soft row's normal is [a_i; -1 at its coordinate],
@@ -879,16 +1067,30 @@ impl Kernel<'_> {
         } else {
             let row = &self.A[(c - n) * n..(c - n + 1) * n];
             let t = self.w.slot[c - n];
+            let Jt = &*self.w.Jt;
+            let jr = |j: usize| &Jt[j * ld..j * ld + nw];
+            let quads = nw / 4;
+            for b in 0..quads {
+                let j = 4 * b;
+                let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
+                d[j..j + 4].copy_from_slice(&v);
+            }
+            for (j, dj) in d.iter_mut().enumerate().skip(4 * quads) {
+                *dj = dot(&jr(j)[..n], row);
+            }
             for (j, dj) in d.iter_mut().enumerate() {
-                let jr = &self.w.Jt[j * ld..j * ld + nw];
-                let mut v = dot(&jr[..n], row);
-                if t != NONE {
-                    v -= jr[t];
-                }
+                let v = if t != NONE { *dj - Jt[j * ld + t] } else { *dj };
                 *dj = s * v;
             }
         }
         d.iter().map(|v| v * v).sum()
+    }
+
+    /// z = J2 d2 (the primal direction of d = J'n, using columns q.. of J); returns |d2|^2.
+    fn primal_direction(&mut self) -> f64 {
+        let (q, nw, ld) = (self.q, self.nw, self.cap);
+        combine_rows(self.w.Jt, ld, q, &self.w.d[q..nw], &mut self.w.z[..nw]);
+        self.w.d[q..nw].iter().map(|v| v * v).sum()
     }
 
     /// r[..q] = R^-1 d[..q] (column-oriented back substitution).
@@ -913,15 +1115,16 @@ impl Kernel<'_> {
             return true;
         }
         let dn = self.normal_in_j(c, side);
-        let zn: f64 = self.w.d[self.q..self.nw].iter().map(|v| v * v).sum();
+        let zn = self.primal_direction();
         if zn > self.s.dependency_tol * dn {
             self.add_with_d(c, side, 0.0);
         }
         true
     }
 
-    /// Appends c using d = J'n_c: a Householder reflection of rows q.. of Jt maps d[q..] to
-    /// (alpha, 0, ..), and R gains the column d[..=q]. Uses z as scratch.
+    /// Appends c using d = J'n_c and z = J2 d2 ([`Self::primal_direction`]): a Householder
+    /// reflection of rows q.. of Jt maps d[q..] to (alpha, 0, ..), and R gains the column
+    /// d[..=q]. Overwrites z.
     fn add_with_d(&mut self, c: usize, side: i8, mult: f64) {
         let (nw, ld, q) = (self.nw, self.cap, self.q);
         if q >= nw {
@@ -936,14 +1139,9 @@ impl Kernel<'_> {
             let v0 = x0 - alpha;
             self.w.d[q] = v0;
             let tau = 2.0 / (v0 * v0 + tail);
+            // w = Jt[q..]' v = z + (v0 - x0) Jt[q] = z - alpha Jt[q].
             let w = &mut self.w.z[..nw];
-            w.fill(0.0);
-            for (k, vk) in self.w.d[q..nw].iter().enumerate() {
-                if *vk != 0.0 {
-                    let j = q + k;
-                    axpy(*vk, &self.w.Jt[j * ld..j * ld + nw], w);
-                }
-            }
+            axpy(-alpha, &self.w.Jt[q * ld..q * ld + nw], w);
             for (k, vk) in self.w.d[q..nw].iter().enumerate() {
                 if *vk != 0.0 {
                     let j = q + k;
@@ -1013,14 +1211,7 @@ impl Kernel<'_> {
         for j in q..nw {
             self.w.d[j] = -dot(&self.w.Jt[j * ld..j * ld + n], f);
         }
-        let x = &mut self.w.x[..nw];
-        x.fill(0.0);
-        for j in 0..nw {
-            let dj = self.w.d[j];
-            if dj != 0.0 {
-                axpy(dj, &self.w.Jt[j * ld..j * ld + nw], x);
-            }
-        }
+        combine_rows(self.w.Jt, ld, 0, &self.w.d[..nw], &mut self.w.x[..nw]);
         for k in 0..q {
             self.w.d[k] += dot(&self.w.Jt[k * ld..k * ld + n], f);
         }
@@ -1039,6 +1230,21 @@ impl Kernel<'_> {
             .map(|(a, b)| (a - b) * (a - b))
             .sum();
         self.path += libm::sqrt(jump);
+        // The jump in the H_aug metric, from the lower triangle of H (z becomes the jump).
+        let (n, prox) = (self.n, self.prox);
+        for (zj, xj) in self.w.z[..nw].iter_mut().zip(self.w.x[..nw].iter()) {
+            *zj = xj - *zj;
+        }
+        let z = &*self.w.z;
+        let mut hj = 0.0;
+        for i in 0..n {
+            let row = &self.H[i * n..i * n + i];
+            hj += z[i] * (2.0 * dot(row, &z[..i]) + (self.H[i * n + i] + prox) * z[i]);
+        }
+        for t in n..nw {
+            hj += self.rho[self.w.coord_row[t]] * z[t] * z[t];
+        }
+        self.hpath += libm::sqrt(hj.max(0.0));
     }
 
     fn max_multiplier(&self) -> f64 {

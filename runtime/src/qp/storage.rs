@@ -31,13 +31,14 @@ pub struct QpDataRef<'a> {
     pub rho: &'a [f64],
 }
 
-/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W;
+/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate n; Ax, rnorm, rpath, y, rstate, slot, sl m).
+/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow m).
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
     pub(crate) R: &'a mut [f64],
+    pub(crate) Li: &'a mut [f64],
     pub(crate) x: &'a mut [f64],
     pub(crate) d: &'a mut [f64],
     pub(crate) z: &'a mut [f64],
@@ -51,14 +52,17 @@ pub struct Work<'a> {
     pub(crate) warm_id: &'a mut [usize],
     pub(crate) warm_side: &'a mut [i8],
     pub(crate) bstate: &'a mut [i8],
-    pub(crate) Ax: &'a mut [f64],
     pub(crate) rnorm: &'a mut [f64],
-    pub(crate) rpath: &'a mut [f64],
+    pub(crate) rthr: &'a mut [f64],
     pub(crate) y: &'a mut [f64],
     pub(crate) rstate: &'a mut [i8],
     pub(crate) slot: &'a mut [usize],
     pub(crate) coord_row: &'a mut [usize],
     pub(crate) sl: &'a mut [f64],
+    pub(crate) due: &'a mut [usize],
+    pub(crate) hbound: &'a mut [f64],
+    pub(crate) hrow: &'a mut [f64],
+    pub(crate) rthr_h: &'a mut [f64],
 }
 
 /// Read-only results kept in the workspace.
@@ -110,6 +114,7 @@ macro_rules! parts_impl {
                 Work {
                     Jt: $flat!(mut self.Jt),
                     R: $flat!(mut self.R),
+                    Li: $flat!(mut self.Li),
                     x: &mut self.x[..],
                     d: &mut self.d[..],
                     z: &mut self.z[..],
@@ -123,14 +128,17 @@ macro_rules! parts_impl {
                     warm_id: &mut self.warm_id[..],
                     warm_side: &mut self.warm_side[..],
                     bstate: &mut self.bstate[..],
-                    Ax: &mut self.Ax[..],
                     rnorm: &mut self.rnorm[..],
-                    rpath: &mut self.rpath[..],
+                    rthr: &mut self.rthr[..],
                     y: &mut self.y[..],
                     rstate: &mut self.rstate[..],
                     slot: &mut self.slot[..],
                     coord_row: &mut self.coord_row[..],
                     sl: &mut self.sl[..],
+                    due: &mut self.due[..],
+                    hbound: &mut self.hbound[..],
+                    hrow: &mut self.hrow[..],
+                    rthr_h: &mut self.rthr_h[..],
                 },
             )
         }
@@ -170,7 +178,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (N^2 + 2 W^2 + N M + 8 M + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (2 N^2 + 2 W^2 + N M + 10 M + 4 N + 10 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
@@ -184,6 +192,7 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     rho: [f64; M],
     Jt: [[f64; W]; W],
     R: [[f64; W]; W],
+    Li: [[f64; N]; N],
     x: [f64; W],
     d: [f64; W],
     z: [f64; W],
@@ -197,14 +206,17 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     warm_id: [usize; W],
     warm_side: [i8; W],
     bstate: [i8; N],
-    Ax: [f64; M],
     rnorm: [f64; M],
-    rpath: [f64; M],
+    rthr: [f64; M],
     y: [f64; M],
     rstate: [i8; M],
     slot: [usize; M],
     coord_row: [usize; W],
     sl: [f64; M],
+    due: [usize; M],
+    hbound: [f64; N],
+    hrow: [f64; M],
+    rthr_h: [f64; M],
 }
 
 impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
@@ -221,6 +233,7 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             rho: [super::HARD; M],
             Jt: [[0.0; W]; W],
             R: [[0.0; W]; W],
+            Li: [[0.0; N]; N],
             x: [0.0; W],
             d: [0.0; W],
             z: [0.0; W],
@@ -234,14 +247,17 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             warm_id: [0; W],
             warm_side: [0; W],
             bstate: [0; N],
-            Ax: [0.0; M],
             rnorm: [0.0; M],
-            rpath: [0.0; M],
+            rthr: [0.0; M],
             y: [0.0; M],
             rstate: [0; M],
             slot: [usize::MAX; M],
             coord_row: [0; W],
             sl: [0.0; M],
+            due: [0; M],
+            hbound: [0.0; N],
+            hrow: [0.0; M],
+            rthr_h: [0.0; M],
         }
     }
 }
@@ -301,6 +317,7 @@ mod vec_storage {
         rho: Vec<f64>,
         Jt: Vec<f64>,
         R: Vec<f64>,
+        Li: Vec<f64>,
         x: Vec<f64>,
         d: Vec<f64>,
         z: Vec<f64>,
@@ -314,14 +331,17 @@ mod vec_storage {
         warm_id: Vec<usize>,
         warm_side: Vec<i8>,
         bstate: Vec<i8>,
-        Ax: Vec<f64>,
         rnorm: Vec<f64>,
-        rpath: Vec<f64>,
+        rthr: Vec<f64>,
         y: Vec<f64>,
         rstate: Vec<i8>,
         slot: Vec<usize>,
         coord_row: Vec<usize>,
         sl: Vec<f64>,
+        due: Vec<usize>,
+        hbound: Vec<f64>,
+        hrow: Vec<f64>,
+        rthr_h: Vec<f64>,
     }
 
     impl VecStorage {
@@ -348,6 +368,7 @@ mod vec_storage {
                 rho: vec![crate::qp::HARD; m],
                 Jt: vec![0.0; w * w],
                 R: vec![0.0; w * w],
+                Li: vec![0.0; n * n],
                 x: vec![0.0; w],
                 d: vec![0.0; w],
                 z: vec![0.0; w],
@@ -361,14 +382,17 @@ mod vec_storage {
                 warm_id: vec![0; w],
                 warm_side: vec![0; w],
                 bstate: vec![0; n],
-                Ax: vec![0.0; m],
                 rnorm: vec![0.0; m],
-                rpath: vec![0.0; m],
+                rthr: vec![0.0; m],
                 y: vec![0.0; m],
                 rstate: vec![0; m],
                 slot: vec![usize::MAX; m],
                 coord_row: vec![0; w],
                 sl: vec![0.0; m],
+                due: vec![0; m],
+                hbound: vec![0.0; n],
+                hrow: vec![0.0; m],
+                rthr_h: vec![0.0; m],
             }
         }
     }
