@@ -212,19 +212,38 @@ fn quintic(u: f64) -> (f64, f64, f64) {
     )
 }
 
+/// Called after every tick of a predictive run with the time and the solver, which still
+/// holds that tick's parameters and plan.
+pub type Observer<'a> = &'a mut (dyn FnMut(f64, &mut dyn PredictiveSolver) + Send);
+
 /// Runs the experiment with one distribution (on a thread with a large stack: the
 /// generated solver holds its QP at fixed size).
 pub fn run_scenario(dist: Distribution, opts: ScenarioOptions) -> Result<Log, ScenarioError> {
-    std::thread::Builder::new()
-        .name("scenario".into())
-        .stack_size(256 << 20)
-        .spawn(move || run_on_this_thread(dist, &opts))
-        .map_err(|_| ScenarioError::Thread)?
-        .join()
-        .map_err(|_| ScenarioError::Thread)?
+    run_scenario_observed(dist, opts, &mut |_, _| {})
 }
 
-fn run_on_this_thread(dist: Distribution, opts: &ScenarioOptions) -> Result<Log, ScenarioError> {
+/// [`run_scenario`] with an [`Observer`] of the MPC's ticks (not called for the QP).
+pub fn run_scenario_observed(
+    dist: Distribution,
+    opts: ScenarioOptions,
+    observe: Observer<'_>,
+) -> Result<Log, ScenarioError> {
+    std::thread::scope(|s| {
+        std::thread::Builder::new()
+            .name("scenario".into())
+            .stack_size(256 << 20)
+            .spawn_scoped(s, || run_on_this_thread(dist, &opts, observe))
+            .map_err(|_| ScenarioError::Thread)?
+            .join()
+            .map_err(|_| ScenarioError::Thread)?
+    })
+}
+
+fn run_on_this_thread(
+    dist: Distribution,
+    opts: &ScenarioOptions,
+    observe: Observer<'_>,
+) -> Result<Log, ScenarioError> {
     let ok = |v: f64| v.is_finite() && v >= 0.0;
     let valid = ok(opts.duration)
         && opts.dt.is_finite()
@@ -258,7 +277,15 @@ fn run_on_this_thread(dist: Distribution, opts: &ScenarioOptions) -> Result<Log,
     match dist {
         Distribution::Instantaneous => {
             let mut c = Controller::<NJ>::instantaneous(&model, cfg)?;
-            simulate(&mut c, &mut plant, dist, opts, opts.qp_release, &limits)
+            simulate(
+                &mut c,
+                &mut plant,
+                dist,
+                opts,
+                opts.qp_release,
+                &limits,
+                observe,
+            )
         }
         Distribution::Predictive => {
             let solver = Box::new(
@@ -266,7 +293,15 @@ fn run_on_this_thread(dist: Distribution, opts: &ScenarioOptions) -> Result<Log,
                     .map_err(|e| ScenarioError::Solver(format!("{e:?}")))?,
             );
             let mut c = Controller::<NJ, _>::predictive_boxed(&model, cfg, solver)?;
-            simulate(&mut c, &mut plant, dist, opts, opts.mpc_release, &limits)
+            simulate(
+                &mut c,
+                &mut plant,
+                dist,
+                opts,
+                opts.mpc_release,
+                &limits,
+                observe,
+            )
         }
     }
 }
@@ -308,6 +343,7 @@ fn simulate<P: PredictiveSolver>(
     opts: &ScenarioOptions,
     release: f64,
     limits: &Limits,
+    observe: Observer<'_>,
 ) -> Result<Log, ScenarioError> {
     let [lh, lk] = opts.left_leg;
     let (rh, rk) = (-(lh + lk), lk);
@@ -397,6 +433,9 @@ fn simulate<P: PredictiveSolver>(
         let start = Instant::now();
         let result = ctrl.tick(&m, &r);
         let tick_s = start.elapsed().as_secs_f64();
+        if let Some(solver) = ctrl.solver_mut() {
+            observe(t, solver);
+        }
         let (cmd, tick_error) = match result {
             Ok(c) => (c, false),
             Err(e) => (e.command, true),

@@ -50,7 +50,7 @@ fn c_runner_vea_matches_the_reference() {
 
 #[test]
 fn humanoid_3d_matches_the_reference() {
-    run("humanoid_3d.json", 60, || {
+    run("humanoid_3d.json", 1000, || {
         mpc_generated::humanoid_3d::Solver::new().expect("solver")
     });
 }
