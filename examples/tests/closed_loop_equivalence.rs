@@ -38,7 +38,8 @@ fn generated_plans_match_the_reference_on_closed_loop_ticks() {
         let r = mpc_spec::reference::solve(&spec, params);
         assert!(r.status.is_solved(), "t = {t}: reference {:?}", r.status);
         let (J_gen, J_ref) = (plan_cost(&spec, params, plan), r.objective);
-        let rel = (J_gen - J_ref) / J_ref.abs().max(1e-12);
+        // Relative to J, with a floor of 1 (N^2 s) for the near-zero costs of a robot at rest.
+        let rel = (J_gen - J_ref) / J_ref.abs().max(1.0);
         let dplan = (plan - &r.plan).abs().max() / (1.0 + r.plan.abs().max());
         let hard = hard_violation(&spec, params, plan);
         eprintln!("t = {t:.2}: J {J_gen:.6} vs {J_ref:.6} ({rel:.1e}), plan {dplan:.1e}");
