@@ -918,8 +918,8 @@ impl<P: PredictiveSolver> Predictive<P> {
 /// * Joints of contacts balancing now keep their soles still ([`StandingMotion`], J held
 ///   constant, P constant as in Sec. VII.A); other joints move on with their measured
 ///   velocity. Stage 0 is the measurement (q, q_dot).
-/// * J_C,i,l is the hip-held per-leg Jacobian and J_x,l the coupling (the formulation's
-///   tau_x = J_x,l' W_T,base restores the CoM-coordinate statics tau = -J_q' W_C).
+/// * J_C,i,l is the hip-held per-leg Jacobian and J_x,l the coupling: the formulation
+///   rebuilds the CoM-coordinate J_q = J_hip - J_u J_x,l of the statics tau = -J_q' W_C.
 /// * W_T: base rows from the predicted W_x,d (m g_0 and W_ff held), derivatives from the
 ///   error ODE; contact rows W_C,i,d held (foot impedances neglected, Sec. VII.A) for
 ///   contacts in interaction mode at that stage, else 0; their derivatives 0.
