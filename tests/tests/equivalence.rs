@@ -8,6 +8,16 @@ use mpc_spec::Spec;
 /// The solvers hold their dense QP workspace inline (megabytes for soft specs): build and run
 /// them on a thread with a large stack, then keep them on the heap.
 fn run<S: PredictiveSolver + 'static>(spec_file: &str, count: usize, make: fn() -> S) {
+    run_seeded(spec_file, count, Options::default().seed, make);
+}
+
+/// `count` instances of the family `seed`.
+fn run_seeded<S: PredictiveSolver + 'static>(
+    spec_file: &str,
+    count: usize,
+    seed: u64,
+    make: fn() -> S,
+) {
     let path = format!("{}/../specs/{spec_file}", env!("CARGO_MANIFEST_DIR"));
     let spec = Spec::load(&path).expect("shipped spec is valid");
     let report = std::thread::Builder::new()
@@ -19,6 +29,7 @@ fn run<S: PredictiveSolver + 'static>(spec_file: &str, count: usize, make: fn() 
                 solver.as_mut(),
                 &Options {
                     count,
+                    seed,
                     ..Options::default()
                 },
             )
@@ -48,9 +59,17 @@ fn c_runner_vea_matches_the_reference() {
     });
 }
 
+/// The humanoid's 1000 instances in two families of 500, so that both halves run at once.
 #[test]
 fn humanoid_3d_matches_the_reference() {
-    run("humanoid_3d.json", 1000, || {
+    run_seeded("humanoid_3d.json", 500, 1, || {
+        mpc_generated::humanoid_3d::Solver::new().expect("solver")
+    });
+}
+
+#[test]
+fn humanoid_3d_matches_the_reference_second_family() {
+    run_seeded("humanoid_3d.json", 500, 2, || {
         mpc_generated::humanoid_3d::Solver::new().expect("solver")
     });
 }
