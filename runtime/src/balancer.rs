@@ -231,11 +231,12 @@ impl Balancer {
     }
 
     /// J_C,i (split), pose and twist of a sole frame. `joints` are the contact's joint
-    /// indices (into q) in its order.
+    /// indices (into q) in its order; `J_xl` is [`Self::base_joint_jacobian`] at `state`.
     pub fn contact_kinematics(
         state: &RobotState,
         frame: FrameId,
         joints: &[usize; 3],
+        J_xl: &[f64],
         buf: &mut JacobianBuffers,
         out: &mut ContactKinematics,
     ) -> Result<(), BalancerError> {
@@ -251,21 +252,26 @@ impl Balancer {
                 expected: 3 * nj,
             });
         }
+        if J_xl.len() != 3 * nj {
+            return Err(BalancerError::Length {
+                what: "J_xl",
+                got: J_xl.len(),
+                expected: 3 * nj,
+            });
+        }
         state.frame_jacobian(frame, JacobianFrame::Local, &mut buf.j6)?;
         planar::planar_rows(&buf.j6, &mut buf.j3)?;
-        state.com_jacobian(&mut buf.com)?;
         let (y, c) = (state.y(), state.com());
         let Tb = base_from_com([c.x - y[0], c.z - y[1]]);
-        // J_u = J_b L_b^-1; J_q' = J_q - J_u L_q (L_q: CoM rows x, z of the joint columns;
-        // the pitch row of L_q is zero).
+        // J_u = J_b L_b^-1; J_q = J_hip - J_u J_x,l (the pitch row of J_x,l is zero).
         for a in 0..3 {
             for b in 0..3 {
                 out.J_u[a * 3 + b] = (0..3).map(|k| buf.j3[(a, k)] * Tb[k * 3 + b]).sum();
             }
             for j in 0..nj {
                 out.J_q[a * nj + j] = buf.j3[(a, 3 + j)]
-                    - out.J_u[a * 3] * buf.com[(0, 3 + j)]
-                    - out.J_u[a * 3 + 1] * buf.com[(2, 3 + j)];
+                    - out.J_u[a * 3] * J_xl[j]
+                    - out.J_u[a * 3 + 1] * J_xl[nj + j];
             }
             for b in 0..3 {
                 out.J_l[a * 3 + b] = out.J_q[a * nj + joints[b]];

@@ -630,12 +630,14 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
         self.nu[3..].copy_from_slice(&meas.q_dot);
         self.state.update(&self.y, &self.nu)?;
 
+        Balancer::base_joint_jacobian(&self.state, &mut self.jac, &mut self.J_xl)?;
         let mut singular = false;
         for i in 0..self.frames.len() {
             Balancer::contact_kinematics(
                 &self.state,
                 self.frames[i],
                 &self.contact_joints[i],
+                &self.J_xl,
                 &mut self.jac,
                 &mut self.kin[i],
             )?;
@@ -649,7 +651,6 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                 singular = true;
             }
         }
-        Balancer::base_joint_jacobian(&self.state, &mut self.jac, &mut self.J_xl)?;
         let task = self.balancer.com_task(&self.state, &reference.balance)?;
         self.balancer
             .task_wrench(&task, &self.foot_wrenches, &self.modes, &mut self.W_T)?;
@@ -730,9 +731,7 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
             },
         })
     }
-}
 
-impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
     /// The QP's last tau_d as the joint controllers' reference, through the filter if
     /// one is configured.
     fn instantaneous_reference(&mut self, torque: &mut [TorqueReference; NJ]) {
