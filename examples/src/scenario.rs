@@ -11,10 +11,18 @@
 //! ([`ScenarioOptions::qp_release`]); the MPC sees it in its contact schedule one horizon
 //! ahead and the contact is disabled at [`ScenarioOptions::mpc_release`].
 //!
-//! Gains (chosen here, not from the paper, which gives none): CoM compliance K = (1500 N/m,
-//! 2000 N/m, 300 N m/rad), D = (150, 200, 30) (about critically damped for the 31 kg robot);
-//! foot compliance K = (800 N/m, 800 N/m, 40 N m/rad), D = (40, 40, 2). Joint controller,
-//! contact limits and task weights come from the spec.
+//! Gains (chosen here, not from the paper, which gives none; tuned in this closed loop):
+//! CoM compliance K = (600 N/m, 2000 N/m, 300 N m/rad), D = (150, 300, 30); foot compliance
+//! K = (300 N/m, 1500 N/m, 30 N m/rad), D = (60, 120, 3). Joint controller, contact limits
+//! and task weights come from the spec.
+//!
+//! Joint control: ES-pi (eq. 17) for both distributions with the spec's actuators and
+//! `xi` = [`mpc_runtime::joint_control::DEFAULT_XI`]. The MPC run uses the motor damping as
+//! printed (`-D_eta eta'`); it re-plans from the measured spring torque every tick, and the
+//! joint damping `D_eta` that this damping puts on a moving link is part of its closed loop
+//! (with the relative damping it unloaded the right foot before the plan did and fell). The
+//! QP run damps the deflection rate instead ([`EtaDamping::Relative`], see
+//! [`distribution_damping`]).
 
 mod log;
 
@@ -27,7 +35,7 @@ use mpc_runtime::controller::{
     FootReference, JointConfig, Measurement, Reference,
 };
 use mpc_runtime::distribution::ContactLimits;
-use mpc_runtime::joint_control::JointParams;
+use mpc_runtime::joint_control::{EtaDamping, JointParams};
 use mpc_runtime::mpc::{ContactMode, PredictiveSolver};
 use mpc_runtime::robot::{BaseKind, RobotModel};
 use nalgebra::{Matrix6, Vector6};
@@ -124,8 +132,8 @@ pub enum ScenarioError {
     Solver(String),
     #[error("invalid options: {0}")]
     Options(&'static str),
-    #[error("the first tick failed: {0}")]
-    FirstTick(String),
+    #[error("reading the initial stance: {0}")]
+    InitialState(String),
     #[error("the scenario thread panicked")]
     Thread,
 }
@@ -150,6 +158,12 @@ pub fn controller_config(spec: &mpc_spec::Spec, dt: f64) -> ControllerConfig {
                     JointParams::visco_elastic(j.motor_inertia, j.stiffness, j.damping)
                 }
             }
+            .with_xi(
+                std::env::var("XI")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(0.7),
+            )
             .with_torque_limit(j.motor_torque_max),
             spring_torque_max: j.spring_torque_max,
         })
@@ -193,6 +207,18 @@ pub fn controller_config(spec: &mpc_spec::Spec, dt: f64) -> ControllerConfig {
         horizon_dt: spec.horizon.dt,
         jacobian_damping: spec.cost.jacobian_damping,
         timing_window: 256,
+    }
+}
+
+/// What ES-pi's motor damping acts on for each distribution. Eq. 11 does not know the
+/// actuators: with eq. 17's `-D_eta eta'` its links feel `-D_eta q'` (39 N m s/rad per joint at
+/// `xi` 0.7), which it does not see, and its CoM stalled 9 cm short of the left sole during
+/// the shift (the run fell 0.9 s after the release). Damping the deflection rate leaves the
+/// torque error driven by `q''` alone.
+pub fn distribution_damping(dist: Distribution) -> EtaDamping {
+    match dist {
+        Distribution::Instantaneous => EtaDamping::Relative,
+        Distribution::Predictive => EtaDamping::Absolute,
     }
 }
 
@@ -268,7 +294,10 @@ fn run_on_this_thread(
         .map_err(|e| ScenarioError::Spec(e.to_string()))?;
     let model = RobotModel::from_urdf_str(&urdf, BaseKind::Planar, &JOINTS)
         .map_err(|e| ScenarioError::Robot(e.to_string()))?;
-    let cfg = controller_config(&spec, opts.dt);
+    let mut cfg = controller_config(&spec, opts.dt);
+    for joint in &mut cfg.joints {
+        joint.params = joint.params.with_damping(distribution_damping(dist));
+    }
     let mut plant = Plant::new(&urdf, &spec, &C_RUNNER_SOLES, opts.plant.clone())?;
     let limits = Limits {
         tau_m_max: core::array::from_fn(|j| spec.joints[j].motor_torque_max),
@@ -353,19 +382,11 @@ fn simulate<P: PredictiveSolver>(
     plant.measure_into(&mut pm)?;
     let mg = plant.robot_model().total_mass() * opts.plant.gravity[2].abs();
 
-    // A first tick reads the CoM and the sole poses; the goals start there.
-    let feet0 = [FootReference::default(); NC];
+    // The goals start where the robot stands (read without a tick: a tick would start the
+    // reference filter, the joint controllers and the warm start on goals it does not have).
     let m0 = to_controller(&pm);
-    let probe = Reference {
-        balance: BalanceReference {
-            pitch: m0.base_pose[2],
-            ..BalanceReference::default()
-        },
-        feet: &feet0,
-        schedule: None,
-    };
-    ctrl.tick(&m0, &probe)
-        .map_err(|e| ScenarioError::FirstTick(e.to_string()))?;
+    ctrl.observe(&m0)
+        .map_err(|e| ScenarioError::InitialState(e.to_string()))?;
     let com0 = ctrl.robot_state().com();
     let (com0, pitch0) = ([com0.x, com0.z], m0.base_pose[2]);
     let sole0: [[f64; 3]; NC] = core::array::from_fn(|i| ctrl.contact_kinematics()[i].pose);

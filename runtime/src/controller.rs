@@ -617,21 +617,22 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
         }
     }
 
-    fn tick_inner(
-        &mut self,
-        meas: &Measurement<NJ>,
-        reference: &Reference<'_>,
-    ) -> Result<Command<NJ>, TickErrorKind> {
+    /// Reads a measurement into the robot state and the contact kinematics without running
+    /// the distribution or the joint controllers: no command, and the controller's history
+    /// (filter, warm start, last plan, last torques) is untouched. For reading the CoM and
+    /// the sole poses before the first tick, e.g. to start the goals where the robot stands.
+    pub fn observe(&mut self, meas: &Measurement<NJ>) -> Result<(), TickErrorKind> {
+        self.read_measurement(meas)
+    }
+
+    fn read_measurement(&mut self, meas: &Measurement<NJ>) -> Result<(), TickErrorKind> {
         check_measurement(meas)?;
-        check_reference(reference, self.cfg.contacts.len())?;
         self.y[..3].copy_from_slice(&meas.base_pose);
         self.y[3..].copy_from_slice(&meas.q);
         self.nu[..3].copy_from_slice(&meas.base_velocity);
         self.nu[3..].copy_from_slice(&meas.q_dot);
         self.state.update(&self.y, &self.nu)?;
-
         Balancer::base_joint_jacobian(&self.state, &mut self.jac, &mut self.J_xl)?;
-        let mut singular = false;
         for i in 0..self.frames.len() {
             Balancer::contact_kinematics(
                 &self.state,
@@ -641,6 +642,19 @@ impl<const NJ: usize, P: PredictiveSolver> Controller<NJ, P> {
                 &mut self.jac,
                 &mut self.kin[i],
             )?;
+        }
+        Ok(())
+    }
+
+    fn tick_inner(
+        &mut self,
+        meas: &Measurement<NJ>,
+        reference: &Reference<'_>,
+    ) -> Result<Command<NJ>, TickErrorKind> {
+        check_reference(reference, self.cfg.contacts.len())?;
+        self.read_measurement(meas)?;
+        let mut singular = false;
+        for i in 0..self.frames.len() {
             let foot = &reference.feet[i];
             self.modes[i] = foot.mode;
             self.foot_wrenches[i] = self.balancer.foot_wrench(i, &self.kin[i], &foot.goal);

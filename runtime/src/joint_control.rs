@@ -36,6 +36,21 @@
 //! physical damper `D` towards it (if `D` alone exceeds it, `D_eta = 0` and the ratio is
 //! `D / (2 sqrt(K B))`). Default `xi` = [`DEFAULT_XI`].
 //!
+//! # What `D_eta` damps ([`EtaDamping`])
+//!
+//! Eq. 15 / 18 damp `eta` against the ground ([`EtaDamping::Absolute`], the default). On a
+//! moving link `eta` follows `q`, and in steady motion the link feels `tau - tau_d =
+//! K (eta - q) = -D_eta q'`: a joint damper of `D_eta` in series with the torque reference.
+//! A controller that re-plans from the measured torque every tick (the MPC, whose stage-0
+//! `tau_d` is the measured spring torque) absorbs it; one that does not (eq. 11) sees it as a
+//! persistent torque error (C-Runner, `xi` 0.7: `D_eta` 39 N m s/rad, 5 N m per joint during
+//! the load shift). [`EtaDamping::Relative`] damps the deflection rate instead,
+//! `B eta'' + tau_v(eta', eta, q', q) = -D_eta (eta' - q')`, so the torque error
+//! `x = eta - q` obeys `B x'' + (D + D_eta) x' + K x = -B q''`: no velocity term, and with the
+//! link clamped the same dynamics as `Absolute`. The law only changes by `+ D_eta q'` in
+//! `tau_m`. This is our variant, not the paper's; the storage function below is that of
+//! `Absolute`.
+//!
 //! # Storage function
 //!
 //! `S = 1/2 B eta'^2 + 1/2 K (eta - q)^2` obeys, by eq. 15,
@@ -67,6 +82,26 @@ pub use ves_pi::VesPi;
 /// Default damping ratio of the `eta` subsystem.
 pub const DEFAULT_XI: f64 = 0.7;
 
+/// What the motor damping `D_eta` acts on (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EtaDamping {
+    /// `-D_eta eta'` (eq. 15 / 18 as printed).
+    #[default]
+    Absolute,
+    /// `-D_eta (eta' - q')`: the spring's deflection rate, no drag on a moving link.
+    Relative,
+}
+
+impl EtaDamping {
+    /// The link velocity the damping is taken relative to.
+    fn reference_velocity(self, q_dot: f64) -> f64 {
+        match self {
+            Self::Absolute => 0.0,
+            Self::Relative => q_dot,
+        }
+    }
+}
+
 /// Actuator type of a joint (eq. 5): series-elastic `D = 0`, visco-elastic `D > 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ActuatorType {
@@ -86,6 +121,8 @@ pub struct JointParams {
     pub D: f64,
     /// Damping ratio of the `eta` subsystem, `>= 0`.
     pub xi: f64,
+    /// What `D_eta` damps.
+    pub damping: EtaDamping,
     /// Optional motor torque limit (eq. 7), `> 0`.
     pub tau_m_max: Option<f64>,
 }
@@ -98,6 +135,7 @@ impl JointParams {
             K,
             D: 0.0,
             xi: DEFAULT_XI,
+            damping: EtaDamping::Absolute,
             tau_m_max: None,
         }
     }
@@ -109,12 +147,17 @@ impl JointParams {
             K,
             D,
             xi: DEFAULT_XI,
+            damping: EtaDamping::Absolute,
             tau_m_max: None,
         }
     }
 
     pub fn with_xi(self, xi: f64) -> Self {
         Self { xi, ..self }
+    }
+
+    pub fn with_damping(self, damping: EtaDamping) -> Self {
+        Self { damping, ..self }
     }
 
     pub fn with_torque_limit(self, tau_m_max: f64) -> Self {

@@ -5,7 +5,7 @@
 #![allow(non_snake_case)]
 
 use mpc_runtime::joint_control::{
-    JointController, JointMeasurement, JointOutput, JointParams, TorqueReference,
+    EtaDamping, JointController, JointMeasurement, JointOutput, JointParams, TorqueReference,
 };
 
 const B: f64 = 1.62;
@@ -15,16 +15,17 @@ const H: f64 = 1e-4;
 const DT_CONTROL: f64 = 1e-3;
 const SUBSTEPS: usize = 10;
 
-/// `offset + sum a sin(w t + p)` with exact derivatives.
+/// `offset + rate t + sum a sin(w t + p)` with exact derivatives.
 #[derive(Clone, Copy)]
 struct Signal<const L: usize> {
     offset: f64,
+    rate: f64,
     terms: [(f64, f64, f64); L],
 }
 
 impl<const L: usize> Signal<L> {
     fn eval(&self, t: f64) -> (f64, f64, f64) {
-        let mut v = (self.offset, 0.0, 0.0);
+        let mut v = (self.offset + self.rate * t, self.rate, 0.0);
         for &(a, w, p) in &self.terms {
             let (s, c) = (w * t + p).sin_cos();
             v.0 += a * s;
@@ -37,6 +38,7 @@ impl<const L: usize> Signal<L> {
 
 fn clamped(q: f64) -> Signal<0> {
     Signal {
+        rate: 0.0,
         offset: q,
         terms: [],
     }
@@ -45,6 +47,7 @@ fn clamped(q: f64) -> Signal<0> {
 fn smooth_torque() -> Signal<3> {
     use core::f64::consts::TAU;
     Signal {
+        rate: 0.0,
         offset: 20.0,
         terms: [
             (40.0, TAU * 1.1, 0.0),
@@ -56,6 +59,7 @@ fn smooth_torque() -> Signal<3> {
 
 fn constant_torque(tau: f64) -> Signal<0> {
     Signal {
+        rate: 0.0,
         offset: tau,
         terms: [],
     }
@@ -349,6 +353,7 @@ fn initial_error_decays_with_natural_frequency_and_damping_ratio_at_1khz_zoh() {
 fn moving_link() -> Signal<2> {
     use core::f64::consts::TAU;
     Signal {
+        rate: 0.0,
         offset: 0.1,
         terms: [(0.3, TAU * 0.8, 0.0), (0.05, TAU * 2.3, 0.4)],
     }
@@ -441,5 +446,40 @@ fn moving_link_eta_follows_the_target_dynamics_eq_15() {
         );
         assert!(excursion > 1.0);
         assert!(eta_err < 1e-9 && tau_err < 1e-6, "{eta_err} {tau_err}");
+    }
+}
+
+/// A link moving at constant velocity under a constant torque reference: with eq. 15 / 18 as
+/// printed the link feels the motor damping, `tau - tau_d -> -D_eta q'`; with
+/// `EtaDamping::Relative` the error decays to zero (see the module docs of `joint_control`).
+#[test]
+fn motor_damping_drags_a_moving_link_unless_relative() {
+    let v = 0.2;
+    let ramp = Signal {
+        offset: 0.1,
+        rate: v,
+        terms: [],
+    };
+    for params in [sea(), vea()] {
+        for mode in [Mode::Continuous, Mode::Zoh] {
+            let D_eta = JointController::new(&params).unwrap().D_eta();
+            let last = |p: &JointParams| {
+                let s = simulate(p, &ramp, &constant_torque(30.0), 0.0, 0.0, 1.5, mode);
+                s[s.len() - 1].torque_error
+            };
+            let absolute = last(&params);
+            let relative = last(&params.with_damping(EtaDamping::Relative));
+            println!(
+                "{:?} {mode:?}: tau - tau_d absolute {absolute:.6} (-D_eta q' = {:.6}), relative {relative:e}",
+                params.actuator,
+                -D_eta * v
+            );
+            assert!(D_eta * v > 1.0);
+            assert!(
+                (absolute + D_eta * v).abs() < 1e-4 * D_eta * v,
+                "{absolute}"
+            );
+            assert!(relative.abs() < 1e-6, "{relative}");
+        }
     }
 }

@@ -5,7 +5,8 @@ use super::{
     finish, validate_dt,
 };
 
-/// ES-pi: memoryless, `eta = theta - K^-1 tau_d`, `tau_m = B K^-1 tau_d'' + tau_d - D_eta eta'`.
+/// ES-pi: memoryless, `eta = theta - K^-1 tau_d`, `tau_m = B K^-1 tau_d'' + tau_d - D_eta eta'`
+/// (`eta' - q'` with [`super::EtaDamping::Relative`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EsPi {
     params: JointParams,
@@ -52,10 +53,11 @@ impl EsPi {
     ) -> Result<JointOutput, JointControlError> {
         meas.validate()?;
         reference.validate(true)?;
-        let JointParams { B, K, .. } = self.params;
+        let JointParams { B, K, damping, .. } = self.params;
         let eta = meas.theta - reference.tau_d / K;
         let eta_dot = meas.theta_dot - reference.tau_d_dot / K;
-        let tau_m = B / K * reference.tau_d_ddot + reference.tau_d - self.D_eta * eta_dot;
+        let damped = eta_dot - damping.reference_velocity(meas.q_dot);
+        let tau_m = B / K * reference.tau_d_ddot + reference.tau_d - self.D_eta * damped;
         finish(tau_m, eta, eta_dot, self.params.tau_m_max)
     }
 

@@ -92,11 +92,13 @@ impl VesPi {
         if !eta.is_finite() {
             return Err(JointControlError::NonFiniteInput { name: "eta" });
         }
-        let JointParams { B, K, D, .. } = self.params;
+        let JointParams {
+            B, K, D, damping, ..
+        } = self.params;
         // eq. 16: K (theta - eta) + D (theta' - eta') = tau_d
         let eta_dot = meas.theta_dot + (K * (meas.theta - eta) - reference.tau_d) / D;
         let tau_m = reference.tau_d
-            - self.D_eta * eta_dot
+            - self.D_eta * (eta_dot - damping.reference_velocity(meas.q_dot))
             - B / D * (K * (meas.theta_dot - eta_dot) - reference.tau_d_dot);
         finish(tau_m, eta, eta_dot, self.params.tau_m_max)
     }
