@@ -26,8 +26,11 @@ struct Args {
     #[arg(long, default_value_t = ScenarioOptions::default().shift.1)]
     shift_end: f64,
     /// Rise of the right foot goal after the release, m.
-    #[arg(long, default_value_t = 0.03)]
+    #[arg(long, default_value_t = ScenarioOptions::default().lift_height)]
     lift_height: f64,
+    /// Damping ratio of ES-pi's motor-side (eta) subsystem, both runs.
+    #[arg(long, default_value_t = ScenarioOptions::default().joint_xi)]
+    joint_xi: f64,
 }
 
 fn print_run(name: &str, log: &Log) {
@@ -63,6 +66,7 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
         com_over_left: args.com_over_left,
         shift: (0.1, args.shift_end),
         lift_height: args.lift_height,
+        joint_xi: args.joint_xi,
         ..ScenarioOptions::default()
     };
     let qp = run_scenario(Distribution::Instantaneous, opts.clone())?;
@@ -81,7 +85,7 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
     let fell = qp.fell || mpc.fell;
     for (n, l) in [("qp", &qp), ("mpc", &mpc)] {
         println!(
-            "{n}.fell_at_s {}",
+            "{n}.fell_at_s {:.3}",
             if l.fell { l.duration() } else { f64::NAN }
         );
     }

@@ -17,11 +17,11 @@
 //! and task weights come from the spec.
 //!
 //! Joint control: ES-pi (eq. 17) for both distributions with the spec's actuators and
-//! `xi` = [`mpc_runtime::joint_control::DEFAULT_XI`]. The MPC run uses the motor damping as
-//! printed (`-D_eta eta'`); it re-plans from the measured spring torque every tick, and the
-//! joint damping `D_eta` that this damping puts on a moving link is part of its closed loop
-//! (with the relative damping it unloaded the right foot before the plan did and fell). The
-//! QP run damps the deflection rate instead ([`EtaDamping::Relative`], see
+//! `xi` = [`ScenarioOptions::joint_xi`] (0.2). The MPC run uses the motor damping as printed (`-D_eta eta'`);
+//! its stage-0 reference is the measured spring torque, so the damping acts as a joint damper
+//! `-D_eta q'`, which its closed loop needs (with [`EtaDamping::Relative`] the term vanishes
+//! identically, and that run unloaded the right foot before the plan did and fell at 2.0 s).
+//! The QP run damps the deflection rate instead ([`EtaDamping::Relative`], see
 //! [`distribution_damping`]).
 
 mod log;
@@ -56,6 +56,13 @@ pub const NC: usize = 2;
 /// Bandwidth of the instantaneous path's torque reference filter, rad/s (about 3.5 times
 /// the actuators' sqrt(K/B) = 17 rad/s: fast, but with derivatives ES-pi can use).
 const REFERENCE_BANDWIDTH: f64 = 60.0;
+/// Default damping ratio of ES-pi's `eta` subsystem ([`ScenarioOptions::joint_xi`];
+/// `D_eta` = 11.2 N m s/rad for the C-Runner's B, K). For the MPC, whose stage-0 `tau_d`,
+/// `tau_d'` are the measured spring torque and its rate, `eta = q` and `eta' = q'`: the motor
+/// damping is exactly a joint damper `-D_eta q'`, which slows the CoM. Measured (README,
+/// "Joint damping"): the MPC's desired right force at the release is 23 N at 0.7, 11 N at
+/// 0.3, 0.3 N at 0.2, 2 N at 0.15; at 0.1 the force overshoots to -57 N (a 114 N step).
+pub const JOINT_XI: f64 = 0.2;
 const RIGHT: usize = 1;
 const LEFT: usize = 0;
 
@@ -92,6 +99,8 @@ pub struct ScenarioOptions {
     /// the same height, the right one as far behind the hip as the left is ahead). The
     /// ankles level the soles.
     pub left_leg: [f64; 2],
+    /// Damping ratio `xi` of ES-pi's `eta` subsystem (both runs), `>= 0`.
+    pub joint_xi: f64,
     pub plant: PlantOptions,
     /// Stop the run at a fall.
     pub stop_on_fall: bool,
@@ -109,6 +118,7 @@ impl Default for ScenarioOptions {
             lift_height: 0.03,
             lift_duration: 0.3,
             left_leg: [0.15, -0.6],
+            joint_xi: JOINT_XI,
             plant: PlantOptions::default(),
             stop_on_fall: true,
         }
@@ -158,12 +168,7 @@ pub fn controller_config(spec: &mpc_spec::Spec, dt: f64) -> ControllerConfig {
                     JointParams::visco_elastic(j.motor_inertia, j.stiffness, j.damping)
                 }
             }
-            .with_xi(
-                std::env::var("XI")
-                    .ok()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or(0.7),
-            )
+            .with_xi(JOINT_XI)
             .with_torque_limit(j.motor_torque_max),
             spring_torque_max: j.spring_torque_max,
         })
@@ -211,10 +216,10 @@ pub fn controller_config(spec: &mpc_spec::Spec, dt: f64) -> ControllerConfig {
 }
 
 /// What ES-pi's motor damping acts on for each distribution. Eq. 11 does not know the
-/// actuators: with eq. 17's `-D_eta eta'` its links feel `-D_eta q'` (39 N m s/rad per joint at
-/// `xi` 0.7), which it does not see, and its CoM stalled 9 cm short of the left sole during
-/// the shift (the run fell 0.9 s after the release). Damping the deflection rate leaves the
-/// torque error driven by `q''` alone.
+/// actuators: with eq. 17's `-D_eta eta'` its links feel `-D_eta q'` as a torque error it
+/// does not see (at `xi` 0.7, 39 N m s/rad per joint: its CoM stalled 9 cm short of the left
+/// sole during the shift and the run fell 0.9 s after the release; at `xi` 0.2 it fell 1.2 s
+/// after). Damping the deflection rate leaves the torque error driven by `q''` alone.
 pub fn distribution_damping(dist: Distribution) -> EtaDamping {
     match dist {
         Distribution::Instantaneous => EtaDamping::Relative,
@@ -295,8 +300,14 @@ fn run_on_this_thread(
     let model = RobotModel::from_urdf_str(&urdf, BaseKind::Planar, &JOINTS)
         .map_err(|e| ScenarioError::Robot(e.to_string()))?;
     let mut cfg = controller_config(&spec, opts.dt);
+    if !(opts.joint_xi.is_finite() && opts.joint_xi >= 0.0) {
+        return Err(ScenarioError::Options("joint_xi must be finite and >= 0"));
+    }
     for joint in &mut cfg.joints {
-        joint.params = joint.params.with_damping(distribution_damping(dist));
+        joint.params = joint
+            .params
+            .with_xi(opts.joint_xi)
+            .with_damping(distribution_damping(dist));
     }
     let mut plant = Plant::new(&urdf, &spec, &C_RUNNER_SOLES, opts.plant.clone())?;
     let limits = Limits {

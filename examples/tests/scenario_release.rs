@@ -85,10 +85,41 @@ fn qp_drops_the_right_load_in_one_tick_and_the_mpc_does_not() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The sample at time `t` (1 kHz log).
+fn at(log: &Log, t: f64) -> &mpc_examples::scenario::Sample {
+    let k = (t / log.dt).round() as usize;
+    &log.samples[k]
+}
+
+/// After the release: the right sole is off the ground and has risen by `lift` (m) at the end
+/// of the run, and the left sole has not moved by more than 5 mm (no slip).
+fn check_lift_and_stance(name: &str, log: &Log, off_from: f64, lift: f64) {
+    let first = &log.samples[0];
+    let last = log.samples.last().unwrap();
+    let rise = last.right_sole[1] - first.right_sole[1];
+    let slip = (last.left_sole[0] - first.left_sole[0]).abs();
+    eprintln!(
+        "{name}: right sole rose {:.1} mm, left sole moved {:.2} mm",
+        1e3 * rise,
+        1e3 * slip
+    );
+    assert!(rise > lift, "{name}: right sole rose only {rise} m");
+    assert!(slip < 5e-3, "{name}: left sole moved {slip} m");
+    let mut t = off_from;
+    while t <= log.duration() - log.dt {
+        let f = log.true_normal_force(RIGHT, t).unwrap();
+        assert!(
+            f.abs() < 1e-9,
+            "{name}: right foot touches ({f} N) at {t:.3} s"
+        );
+        t += 0.01;
+    }
+}
+
 /// The paper's claim for the MPC (Fig. 2, blue): it sees the release coming and has the
 /// right contact force near zero when the contact is disabled at t = 0.97 s (here below
-/// 10 % of m g: about 8 % remain), within the actuator limits, and the robot keeps
-/// balancing on the left foot.
+/// 3 % of m g: about 0.1 % remain), within the actuator limits, and the robot keeps
+/// balancing on the left foot and lifts the right one.
 #[test]
 fn mpc_unloads_the_right_foot_before_the_release() {
     let opts = ScenarioOptions {
@@ -104,25 +135,51 @@ fn mpc_unloads_the_right_foot_before_the_release() {
         "mpc: right force at release {f:.2} N ({:.1} % of m g)",
         100.0 * f / mg
     );
-    assert!(f.abs() < 0.1 * mg, "right force at release {f} N");
-    // 0.1 s before the release it still carried weight: the unloading is the preview's.
+    assert!(f.abs() < 0.03 * mg, "right force at release {f} N");
+    // 0.15 s before the release it still carried weight (the CoM was 1.2 cm short of the
+    // goal): the last of the unloading is the preview's.
     let early = mpc
-        .desired_normal_force(RIGHT, opts.mpc_release - 0.1)
+        .desired_normal_force(RIGHT, opts.mpc_release - 0.15)
         .unwrap();
     assert!(
-        early > 0.2 * mg,
-        "right force 0.1 s before release {early} N"
+        early > 0.15 * mg,
+        "right force 0.15 s before release {early} N"
     );
     assert_eq!(mpc.limit_violations(), 0);
     assert_eq!(mpc.fallbacks(), 0);
-    // The left foot takes over: in the plant the right sole keeps a light touch (below
-    // 15 % of m g) while the impedance starts lifting it, and is nearly unloaded from 1.5 s.
-    for k in 0..=60 {
-        let t = 1.0 + 0.01 * k as f64;
-        let f = mpc.true_normal_force(RIGHT, t).unwrap();
-        let bound = if t < 1.5 { 0.15 } else { 0.05 };
-        assert!(f < bound * mg, "right foot loaded with {f} N at {t:.2} s");
-    }
+    // The CoM arrived over the left sole (within 1 cm of the goal) by the release.
+    let s = at(&mpc, opts.mpc_release);
+    assert!(
+        (s.com[0] - s.com_goal[0]).abs() < 0.01,
+        "CoM {:?} goal {:?}",
+        s.com,
+        s.com_goal
+    );
+    check_lift_and_stance("mpc", &mpc, 1.1, 0.015);
+}
+
+/// The instantaneous QP's run balances through the release and the lift too (Fig. 2, red:
+/// the robot stays balanced in both). With eq. 17's motor damping as printed it fell at
+/// 1.77 s; see `scenario::distribution_damping`.
+#[test]
+fn qp_balances_on_the_left_foot_after_its_release() {
+    let opts = ScenarioOptions {
+        duration: 2.2,
+        ..ScenarioOptions::default()
+    };
+    let qp = run_scenario(Distribution::Instantaneous, opts.clone()).unwrap();
+    assert!(!qp.fell, "fell at {:.3} s", qp.duration());
+    assert!((qp.duration() - 2.2).abs() < 1e-9);
+    assert_eq!(qp.limit_violations(), 0);
+    assert_eq!(qp.fallbacks(), 0);
+    let last = qp.samples.last().unwrap();
+    assert!(
+        (last.com[0] - last.com_goal[0]).abs() < 0.02,
+        "CoM {:?} goal {:?}",
+        last.com,
+        last.com_goal
+    );
+    check_lift_and_stance("qp", &qp, 1.1, 0.015);
 }
 
 #[test]

@@ -20,16 +20,15 @@ fn controller(spec: &str) -> Controller<NJ> {
 fn stance(spec: &str, base: [f64; 3], q: [f64; NJ]) -> (Controller<NJ>, f64) {
     let mut c = controller(spec);
     let meas = at_rest(base, q);
-    // First tick to read the CoM, second with the reference at it.
+    // Read the CoM, then tick with the reference at it.
     let feet = standing_feet();
-    let mut r = Reference {
-        balance: hold([0.0, 0.0], base[2]),
+    c.observe(&meas).unwrap();
+    let com = c.robot_state().com();
+    let r = Reference {
+        balance: hold([com.x, com.z], base[2]),
         feet: &feet,
         schedule: None,
     };
-    let _ = c.tick(&meas, &r);
-    let com = c.robot_state().com();
-    r.balance = hold([com.x, com.z], base[2]);
     let cmd = c.tick(&meas, &r).unwrap();
     assert!(matches!(
         cmd.status.distribution,
@@ -37,6 +36,43 @@ fn stance(spec: &str, base: [f64; 3], q: [f64; NJ]) -> (Controller<NJ>, f64) {
     ));
     let mg = c.robot_state().total_mass() * 9.81;
     (c, mg)
+}
+
+/// `observe` reads the stance without touching the controller's history: the ticks that
+/// follow are bit for bit those of a controller that never observed (with the reference
+/// filter on, whose start a probe tick would set), and the CoM it reports is the one the
+/// tick sees.
+#[test]
+fn observe_reads_the_state_and_leaves_the_history_alone() {
+    let mut cfg = config("c_runner_sea");
+    cfg.reference_bandwidth = Some(60.0);
+    let l = leg(0.2, -0.5);
+    let first = at_rest([0.01, 0.78, 0.02], [l[0], l[1], l[2], l[0], l[1], l[2]]);
+    let mut other = at_rest([0.05, 0.70, -0.1], [0.1, -0.7, 0.6, 0.3, -0.4, 0.1]);
+    other.q_dot = [0.3; NJ];
+    let feet = standing_feet();
+    let mut fresh = Controller::<NJ>::instantaneous(&model(), cfg.clone()).unwrap();
+    let mut observed = Controller::<NJ>::instantaneous(&model(), cfg).unwrap();
+    observed.observe(&other).unwrap();
+    let moved = observed.robot_state().com();
+    observed.observe(&first).unwrap();
+    let com = observed.robot_state().com();
+    assert!((moved - com).norm() > 1e-3, "the observations differ");
+    let r = Reference {
+        balance: hold([com.x + 0.02, com.z], 0.02),
+        feet: &feet,
+        schedule: None,
+    };
+    for _ in 0..5 {
+        let a = fresh.tick(&first, &r).unwrap();
+        let b = observed.tick(&first, &r).unwrap();
+        assert_eq!(a.tau_m, b.tau_m);
+        assert_eq!(a.tau_d, b.tau_d);
+        assert_eq!(fresh.robot_state().com(), com);
+    }
+    let mut bad = first;
+    bad.q[2] = f64::NAN;
+    assert!(observed.observe(&bad).is_err());
 }
 
 #[test]
