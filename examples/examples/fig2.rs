@@ -72,7 +72,7 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
     let qp = run_scenario(Distribution::Instantaneous, opts.clone())?;
     let mpc = run_scenario(Distribution::Predictive, opts)?;
     figures::fig2(&args.out.join("fig2.svg"), &qp, &mpc)?;
-    figures::fig3(&args.out.join("fig3.svg"), &mpc)?;
+    figures::fig3(&args.out.join("fig3.svg"), &qp, &mpc)?;
     figures::csv(&args.out.join("fig2.csv"), &qp, &mpc)?;
     println!("robot.weight_N {:.3}", qp.weight);
     print_run("qp", &qp);

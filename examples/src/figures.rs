@@ -87,89 +87,91 @@ pub fn fig2(path: &Path, qp: &Log, mpc: &Log) -> Result<(), FigureError> {
 }
 
 /// Fig. 3: desired (dashed) and realized joint torques of the right (top) and left (middle)
-/// leg, and the motor torques tau_m (bottom), for one run.
-pub fn fig3(path: &Path, log: &Log) -> Result<(), FigureError> {
-    let root = SVGBackend::new(path, (900, 1000)).into_drawing_area();
+/// leg, and the motor torques tau_m (bottom); the QP run on the left, the MPC run on the right.
+pub fn fig3(path: &Path, qp: &Log, mpc: &Log) -> Result<(), FigureError> {
+    let root = SVGBackend::new(path, (1400, 1000)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let t_end = log.duration();
-    let colors = [RED, BLUE, GREEN];
-    let panels = root.split_evenly((3, 1));
-    for (panel, area) in panels.iter().enumerate() {
-        let (title, joints): (String, [usize; 3]) = match panel {
-            0 => ("right leg: tau_d (dashed), tau".into(), [3, 4, 5]),
-            1 => ("left leg: tau_d (dashed), tau".into(), [0, 1, 2]),
-            _ => (
-                "motor torque tau_m (solid left, dashed right)".into(),
-                [0, 1, 2],
-            ),
-        };
-        let vals: Vec<f64> = log
-            .samples
-            .iter()
-            .flat_map(|s| {
-                if panel < 2 {
-                    joints
-                        .iter()
-                        .flat_map(|&j| [s.tau_d[j], s.tau[j]])
-                        .collect::<Vec<_>>()
-                } else {
-                    s.tau_m.to_vec()
-                }
-            })
-            .collect();
-        let bound = if panel < 2 { 250.0 } else { 450.0 };
-        let (lo, hi) = range(vals.into_iter(), (-bound, bound));
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("{title} [{:?}]", log.distribution),
-                ("sans-serif", 16),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_end, lo..hi)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc("N m")
-            .draw()
-            .map_err(plot_err)?;
-        for (k, &j) in joints.iter().enumerate() {
-            let c = colors[k];
-            let series = |f: fn(&Sample, usize) -> f64, j: usize| -> Vec<(f64, f64)> {
-                log.samples.iter().map(|s| (s.t, f(s, j))).collect()
-            };
-            let dashed = |v: Vec<(f64, f64)>| DashedLineSeries::new(v, 6, 4, c.stroke_width(1));
-            let solid = |v: Vec<(f64, f64)>| LineSeries::new(v, c.stroke_width(2));
-            if panel < 2 {
-                chart
-                    .draw_series(solid(series(|s, j| s.tau[j], j)))
-                    .map_err(plot_err)?
-                    .label(JOINT[k])
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
-                chart
-                    .draw_series(dashed(series(|s, j| s.tau_d[j], j)))
-                    .map_err(plot_err)?;
-            } else {
-                chart
-                    .draw_series(solid(series(|s, j| s.tau_m[j], j)))
-                    .map_err(plot_err)?
-                    .label(JOINT[k])
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
-                chart
-                    .draw_series(dashed(series(|s, j| s.tau_m[j + 3], j)))
-                    .map_err(plot_err)?;
-            }
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+    let t_end = qp.duration().max(mpc.duration());
+    let cells = root.split_evenly((3, 2));
+    for (i, area) in cells.iter().enumerate() {
+        let log = if i % 2 == 0 { qp } else { mpc };
+        torque_panel(area, log, i / 2, t_end)?;
     }
     root.present().map_err(plot_err)
+}
+
+/// One panel of Fig. 3: 0 right leg tau_d and tau, 1 the left leg, 2 the motor torques.
+fn torque_panel(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    log: &Log,
+    panel: usize,
+    t_end: f64,
+) -> Result<(), FigureError> {
+    let colors = [RED, BLUE, GREEN];
+    let (title, joints): (&str, [usize; 3]) = match panel {
+        0 => ("right leg: tau_d (dashed), tau", [3, 4, 5]),
+        1 => ("left leg: tau_d (dashed), tau", [0, 1, 2]),
+        _ => ("motor torque tau_m (solid left, dashed right)", [0, 1, 2]),
+    };
+    let vals: Vec<f64> = log
+        .samples
+        .iter()
+        .flat_map(|s| {
+            if panel < 2 {
+                joints
+                    .iter()
+                    .flat_map(|&j| [s.tau_d[j], s.tau[j]])
+                    .collect::<Vec<_>>()
+            } else {
+                s.tau_m.to_vec()
+            }
+        })
+        .collect();
+    let bound = if panel < 2 { 250.0 } else { 450.0 };
+    let (lo, hi) = range(vals.into_iter(), (-bound, bound));
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("{title} [{:?}]", log.distribution),
+            ("sans-serif", 16),
+        )
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end, lo..hi)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("N m")
+        .draw()
+        .map_err(plot_err)?;
+    for (k, &j) in joints.iter().enumerate() {
+        let c = colors[k];
+        let series = |f: fn(&Sample, usize) -> f64, j: usize| -> Vec<(f64, f64)> {
+            log.samples.iter().map(|s| (s.t, f(s, j))).collect()
+        };
+        let dashed = |v: Vec<(f64, f64)>| DashedLineSeries::new(v, 6, 4, c.stroke_width(1));
+        let solid = |v: Vec<(f64, f64)>| LineSeries::new(v, c.stroke_width(2));
+        let (full, dash): (fn(&Sample, usize) -> f64, fn(&Sample, usize) -> f64) = if panel < 2 {
+            (|s, j| s.tau[j], |s, j| s.tau_d[j])
+        } else {
+            (|s, j| s.tau_m[j], |s, j| s.tau_m[j + 3])
+        };
+        chart
+            .draw_series(solid(series(full, j)))
+            .map_err(plot_err)?
+            .label(JOINT[k])
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c));
+        chart
+            .draw_series(dashed(series(dash, j)))
+            .map_err(plot_err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)
 }
 
 /// Column names of one run's signals (without the run prefix).
