@@ -100,6 +100,9 @@ pub fn fig3(path: &Path, qp: &Log, mpc: &Log) -> Result<(), FigureError> {
     root.present().map_err(plot_err)
 }
 
+/// One logged signal of joint `j`.
+type Signal = fn(&Sample, usize) -> f64;
+
 /// One panel of Fig. 3: 0 right leg tau_d and tau, 1 the left leg, 2 the motor torques.
 fn torque_panel(
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
@@ -147,12 +150,12 @@ fn torque_panel(
         .map_err(plot_err)?;
     for (k, &j) in joints.iter().enumerate() {
         let c = colors[k];
-        let series = |f: fn(&Sample, usize) -> f64, j: usize| -> Vec<(f64, f64)> {
+        let series = |f: Signal, j: usize| -> Vec<(f64, f64)> {
             log.samples.iter().map(|s| (s.t, f(s, j))).collect()
         };
         let dashed = |v: Vec<(f64, f64)>| DashedLineSeries::new(v, 6, 4, c.stroke_width(1));
         let solid = |v: Vec<(f64, f64)>| LineSeries::new(v, c.stroke_width(2));
-        let (full, dash): (fn(&Sample, usize) -> f64, fn(&Sample, usize) -> f64) = if panel < 2 {
+        let (full, dash): (Signal, Signal) = if panel < 2 {
             (|s, j| s.tau[j], |s, j| s.tau_d[j])
         } else {
             (|s, j| s.tau_m[j], |s, j| s.tau_m[j + 3])
