@@ -197,7 +197,14 @@ fn columns() -> Vec<String> {
             c.push(format!("{kind}.{a}"));
         }
     }
-    for sig in ["tau_d", "tau_d_next", "tau", "tau_m", "theta_dot"] {
+    for sig in [
+        "tau_d",
+        "tau_ref",
+        "tau_d_next",
+        "tau",
+        "tau_m",
+        "theta_dot",
+    ] {
         for leg in LEG {
             for j in JOINT {
                 c.push(format!("{leg}_{j}.{sig}"));
@@ -239,7 +246,14 @@ fn values(s: &Sample, out: &mut Vec<f64>) {
     for v in [&s.base_task, &s.base_d, &s.base_plan1] {
         out.extend_from_slice(v);
     }
-    for v in [&s.tau_d, &s.tau_d_next, &s.tau, &s.tau_m, &s.theta_dot] {
+    for v in [
+        &s.tau_d,
+        &s.tau_ref,
+        &s.tau_d_next,
+        &s.tau,
+        &s.tau_m,
+        &s.theta_dot,
+    ] {
         out.extend_from_slice(&v[..NJ]);
     }
     out.extend_from_slice(&s.com);

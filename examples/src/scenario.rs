@@ -490,15 +490,29 @@ fn simulate<P: PredictiveSolver>(
                 .unwrap_or(w_d)
         };
         let (w_plan1, w_plan_end) = (plan_stage(1), plan_stage(n_stages));
-        // The reference the joint controller tracks over the coming tick: the MPC's stage-0
-        // tau_d, tau_d_dot, tau_d_ddot (its tau_d equals the measured spring torque at
-        // stage 0); the QP's tau_d is held (zero derivatives).
+        // The desired joint torque: eq. 11's tau_d = -sum_i J_C,i,q^T W_C,i before the
+        // reference filter (QP), the stage-0 tau_d (MPC, = the reference ES-pi tracks).
+        let tau_d: [f64; NJ] = match dist {
+            Distribution::Instantaneous => core::array::from_fn(|j| {
+                -(0..NC)
+                    .map(|i| {
+                        (0..3)
+                            .map(|a| J_q[i][a * NJ + j] * w_d[3 * i + a])
+                            .sum::<f64>()
+                    })
+                    .sum::<f64>()
+            }),
+            Distribution::Predictive => cmd.tau_d,
+        };
+        // What tau should reach at the next tick: the MPC's stage-0 tau_d, tau_d_dot,
+        // tau_d_ddot extrapolated over the tick (its tau_d equals the measured spring torque
+        // at stage 0); the QP's desired tau_d.
         let tau_d_next: [f64; NJ] = match ctrl.solver() {
             Some(p) if !cmd_fallback(&cmd) => {
                 let (a, b, c) = p.torque_reference();
                 core::array::from_fn(|j| a[j] + b[j] * opts.dt + 0.5 * c[j] * opts.dt * opts.dt)
             }
-            _ => cmd.tau_d,
+            _ => tau_d,
         };
         // Base wrench sum_i J_C,i,u^T W_C,i (CoM coordinates) of a wrench set.
         let produced = |w: &[f64; 6]| -> [f64; 3] {
@@ -534,7 +548,8 @@ fn simulate<P: PredictiveSolver>(
             t,
             w_d,
             w_true: core::array::from_fn(|i| pm.contacts[i / 3].planar_wrench()[i % 3]),
-            tau_d: cmd.tau_d,
+            tau_d,
+            tau_ref: cmd.tau_d,
             tau: core::array::from_fn(|j| pm.tau[j]),
             tau_m: cmd.tau_m,
             theta_dot: m.theta_dot,

@@ -22,8 +22,11 @@ pub struct Sample {
     pub mpc_slack_sum: f64,
     /// True ground wrenches of the plant (world axes, at the sole frame).
     pub w_true: [f64; 6],
-    /// Desired joint torque tau_d and realized spring torque tau (eq. 5), N m.
+    /// Desired joint torque tau_d (the QP's eq. 11 output before the reference filter, the
+    /// MPC's stage-0 tau_d), the reference ES-pi tracked (the QP's filtered tau_d; for the
+    /// MPC equal to tau_d) and the realized spring torque tau (eq. 5), N m.
     pub tau_d: [f64; NJ],
+    pub tau_ref: [f64; NJ],
     pub tau: [f64; NJ],
     /// tau_d extrapolated one tick ahead with its derivatives (what tau should reach at
     /// the next tick).
@@ -139,9 +142,10 @@ impl Log {
     }
 
     /// RMS over all ticks and joints of tau(t_k+1) - tau_d,k(t_k+1): the realized spring
-    /// torque one tick later against the reference handed to the joint controller
-    /// ([`Sample::tau_d_next`]), N m. (tau - tau_d at the same tick is zero by construction
-    /// for the MPC, whose stage-0 tau_d is the measured torque.)
+    /// torque one tick later against what the distribution asked for
+    /// ([`Sample::tau_d_next`]: the QP's tau_d, the MPC's stage-0 reference extrapolated
+    /// over the tick), N m. (tau - tau_d at the same tick is zero by construction for the
+    /// MPC, whose stage-0 tau_d is the measured torque.)
     pub fn torque_tracking_rms(&self) -> f64 {
         let n = (self.samples.len().saturating_sub(1) * NJ).max(1) as f64;
         let sum: f64 = self
