@@ -4,8 +4,10 @@
 
 #![allow(non_snake_case)]
 
+#[cfg(feature = "reference")]
 pub mod cli;
 pub mod controller_macro;
+#[cfg(feature = "reference")]
 pub mod equivalence;
 pub mod generate;
 

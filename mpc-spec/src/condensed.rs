@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::exchange::{INFINITY_THRESHOLD, QpFile};
 use crate::formulation::{Formulation, SolveStatus, StageMap};
+#[cfg(feature = "reference")]
 use crate::reference::clarabel_qp::{SparseQp, Triplets};
 use crate::{FieldError, Hardness, Spec};
 
@@ -219,6 +220,7 @@ impl CondensedQp {
     }
 
     /// Solves with clarabel (dense data as sparse, structural zeros dropped).
+    #[cfg(feature = "reference")]
     pub fn solve_clarabel(&self) -> CondensedSolution {
         let nx = self.H.nrows();
         let mut qp = SparseQp {

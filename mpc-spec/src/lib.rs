@@ -13,6 +13,7 @@ pub mod horizon;
 pub mod model;
 pub mod params;
 pub mod random;
+#[cfg(feature = "reference")]
 pub mod reference;
 pub mod sizes;
 pub mod spec;
