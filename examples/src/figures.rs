@@ -1,6 +1,7 @@
 //! Fig. 2, Fig. 3 and the CSV of the Sec. VII.B scenario from the two run logs.
 
 use crate::scenario::{Log, NJ, Sample};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
@@ -50,22 +51,8 @@ pub fn fig2(path: &Path, qp: &Log, mpc: &Log) -> Result<(), FigureError> {
             .chain(&mpc.samples)
             .map(|s| s.w_d[3 * i + 1]);
         let (lo, hi) = range(all, (-0.5 * qp.weight, 2.0 * qp.weight));
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("{} foot: desired normal force", LEG[i]),
-                ("sans-serif", 18),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..t_end, lo..hi)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc("f_z [N]")
-            .draw()
-            .map_err(plot_err)?;
+        let caption = format!("{} foot: desired normal force", LEG[i]);
+        let mut chart = time_chart(area, &caption, 18, (t_end, lo, hi), "f_z [N]")?;
         for (log, color, name) in [(qp, RED, "QP"), (mpc, BLUE, "MPC")] {
             chart
                 .draw_series(LineSeries::new(
@@ -100,6 +87,33 @@ pub fn fig3(path: &Path, qp: &Log, mpc: &Log) -> Result<(), FigureError> {
     root.present().map_err(plot_err)
 }
 
+type TimeChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A captioned chart over t in [0, t_end] and y in [lo, hi] with its mesh drawn.
+fn time_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    font: u32,
+    (t_end, lo, hi): (f64, f64, f64),
+    y_desc: &str,
+) -> Result<TimeChart<'a, 'b>, FigureError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", font))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end, lo..hi)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(y_desc)
+        .draw()
+        .map_err(plot_err)?;
+    Ok(chart)
+}
+
 /// One logged signal of joint `j`.
 type Signal = fn(&Sample, usize) -> f64;
 
@@ -132,22 +146,8 @@ fn torque_panel(
         .collect();
     let bound = if panel < 2 { 250.0 } else { 450.0 };
     let (lo, hi) = range(vals.into_iter(), (-bound, bound));
-    let mut chart = ChartBuilder::on(area)
-        .caption(
-            format!("{title} [{:?}]", log.distribution),
-            ("sans-serif", 16),
-        )
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t_end, lo..hi)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc("N m")
-        .draw()
-        .map_err(plot_err)?;
+    let caption = format!("{title} [{:?}]", log.distribution);
+    let mut chart = time_chart(area, &caption, 16, (t_end, lo, hi), "N m")?;
     for (k, &j) in joints.iter().enumerate() {
         let c = colors[k];
         let series = |f: Signal, j: usize| -> Vec<(f64, f64)> {
