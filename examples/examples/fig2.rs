@@ -4,6 +4,7 @@
 
 use clap::Parser;
 use mpc_examples::figures;
+use mpc_examples::plant::PlantOptions;
 use mpc_examples::scenario::{Distribution, Log, ScenarioOptions, run_scenario};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +32,9 @@ struct Args {
     /// Damping ratio of ES-pi's motor-side (eta) subsystem, both runs.
     #[arg(long, default_value_t = ScenarioOptions::default().joint_xi)]
     joint_xi: f64,
+    /// Plant link masses and inertias over the controller model's (model mismatch).
+    #[arg(long, default_value_t = 1.0)]
+    mass_scale: f64,
 }
 
 fn print_run(name: &str, log: &Log) {
@@ -67,6 +71,10 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
         shift: (0.1, args.shift_end),
         lift_height: args.lift_height,
         joint_xi: args.joint_xi,
+        plant: PlantOptions {
+            mass_scale: args.mass_scale,
+            ..PlantOptions::default()
+        },
         ..ScenarioOptions::default()
     };
     let qp = run_scenario(Distribution::Instantaneous, opts.clone())?;
