@@ -17,12 +17,12 @@
 //! and task weights come from the spec.
 //!
 //! Joint control: ES-pi (eq. 17) for both distributions with the spec's actuators and
-//! `xi` = [`ScenarioOptions::joint_xi`] (0.2). The MPC run uses the motor damping as printed (`-D_eta eta'`);
-//! its stage-0 reference is the measured spring torque, so the damping acts as a joint damper
-//! `-D_eta q'`, which its closed loop needs (with [`EtaDamping::Relative`] the term vanishes
-//! identically, and that run unloaded the right foot before the plan did and fell at 2.0 s).
-//! The QP run damps the deflection rate instead ([`EtaDamping::Relative`], see
-//! [`distribution_damping`]).
+//! `xi` = [`ScenarioOptions::joint_xi`] (0.2). The MPC run uses the motor damping as printed
+//! (`-D_eta eta'`); its stage-0 reference is the measured spring torque, so the damping acts
+//! as a joint damper `-D_eta q'`, which its closed loop needs (with [`EtaDamping::Relative`]
+//! the term vanishes identically, and that run unloaded the right foot before the plan did
+//! and fell at 2.0 s). The QP run damps the deflection rate instead
+//! ([`EtaDamping::Relative`], see [`distribution_damping`]).
 
 mod log;
 
