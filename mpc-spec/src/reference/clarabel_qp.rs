@@ -58,6 +58,34 @@ const REFINE_ROUNDS: usize = 3;
 /// Bound on the working-set changes of the polish.
 const POLISH_ROUNDS: usize = 60;
 
+/// How one clarabel solve is set up.
+#[derive(Debug, Clone, Copy)]
+struct IpmOptions {
+    /// For the equality-only solves of the polish: near-zero static regularization and more
+    /// iterative refinement (the flat directions of the plan need it).
+    exact: bool,
+    /// Gap and feasibility tolerance.
+    tol: f64,
+    equilibrate: bool,
+}
+
+impl IpmOptions {
+    const TIGHT: Self = Self {
+        exact: false,
+        tol: 1e-10,
+        equilibrate: true,
+    };
+    /// clarabel's default tolerances, for a tight solve that stalled.
+    const DEFAULT_TOL: Self = Self {
+        tol: 1e-8,
+        ..Self::TIGHT
+    };
+    const EXACT: Self = Self {
+        exact: true,
+        ..Self::TIGHT
+    };
+}
+
 /// The raw interior-point result.
 struct Ipm {
     status: SolverStatus,
@@ -97,17 +125,12 @@ impl SparseQp {
         Ok(())
     }
 
-    /// `exact`: for the equality-only solves of the polish, near-zero static regularization
-    /// and more iterative refinement (the flat directions of the plan need it).
-    fn ipm(&self, exact: bool) -> Result<Ipm, String> {
-        self.ipm_with(exact, 1e-10)
-    }
-
-    fn ipm_with(&self, exact: bool, tol: f64) -> Result<Ipm, String> {
-        self.ipm_settings(exact, tol, true)
-    }
-
-    fn ipm_settings(&self, exact: bool, tol: f64, equilibrate: bool) -> Result<Ipm, String> {
+    fn ipm(&self, o: IpmOptions) -> Result<Ipm, String> {
+        let IpmOptions {
+            exact,
+            tol,
+            equilibrate,
+        } = o;
         let n = self.n;
         let (m_eq, m_in) = (self.b_eq.len(), self.b_in.len());
         let P = csc(n, n, &self.P);
@@ -154,7 +177,7 @@ impl SparseQp {
     /// the KKT residual (P x + q + A' y, A x - b): the interior-point solve alone carries
     /// the conditioning error of the flat directions into x.
     fn solve_equality(&self, refine: bool) -> Option<(Vec<f64>, Vec<f64>)> {
-        let res = self.ipm(true).ok()?;
+        let res = self.ipm(IpmOptions::EXACT).ok()?;
         if res.status != SolverStatus::Solved {
             return None;
         }
@@ -172,7 +195,9 @@ impl SparseQp {
                 b_eq: rp.iter().map(|v| -v).collect(),
                 ..self.clone()
             };
-            let Ok(d) = step.ipm(true) else { break };
+            let Ok(d) = step.ipm(IpmOptions::EXACT) else {
+                break;
+            };
             if d.status != SolverStatus::Solved {
                 break;
             }
@@ -212,7 +237,7 @@ impl SparseQp {
         if let Err(e) = self.check() {
             return failed(&e);
         }
-        let mut ipm = match self.ipm(false) {
+        let mut ipm = match self.ipm(IpmOptions::TIGHT) {
             Ok(r) => r,
             Err(e) => return failed(&e),
         };
@@ -223,7 +248,7 @@ impl SparseQp {
                 | SolverStatus::AlmostPrimalInfeasible
         ) {
             // Stalled at the tight tolerances: clarabel's defaults, then the polish.
-            if let Ok(loose) = self.ipm_with(false, 1e-8)
+            if let Ok(loose) = self.ipm(IpmOptions::DEFAULT_TOL)
                 && (loose.status == SolverStatus::Solved
                     || ipm.status != SolverStatus::AlmostSolved)
             {
@@ -236,8 +261,10 @@ impl SparseQp {
         ) {
             // Still stalled: no equilibration (it can amplify the 1e10 spread of the
             // weights), then the polish decides.
-            if let Ok(plain) = self.ipm_settings(false, 1e-8, false)
-                && plain.status != ipm.status
+            if let Ok(plain) = self.ipm(IpmOptions {
+                equilibrate: false,
+                ..IpmOptions::DEFAULT_TOL
+            }) && plain.status != ipm.status
             {
                 ipm = plain;
             }
