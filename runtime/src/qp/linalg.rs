@@ -119,53 +119,89 @@ pub(crate) enum Factor {
 }
 
 /// L^-1 of H + shift I = LL' into `out` (row-major with row stride `ld >= n`, lower
-/// triangle; columns i+1..n of row i zeroed), reading the lower triangle of H. `tmp` has
-/// length n.
+/// triangle; columns i+1..n of row i zeroed), reading the lower triangle of H. `U` (n x n)
+/// receives L' on the way, `tmp` has length n.
 pub(crate) fn cholesky_inverse(
     H: &[f64],
     shift: f64,
     n: usize,
     ld: usize,
     out: &mut [f64],
+    U: &mut [f64],
     tmp: &mut [f64],
     pivot_tol: f64,
 ) -> Factor {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
-    // Cholesky, row by row: L[i][j] = (H[i][j] - L[i][..j] . L[j][..j]) / L[j][j].
-    for i in 0..n {
-        for j in 0..=i {
-            let (done, row_i) = out.split_at_mut(i * ld);
-            let li = &mut row_i[..n];
-            let lj: &[f64] = if j < i {
-                &done[j * ld..j * ld + j]
-            } else {
-                &li[..j]
-            };
-            let h = if i == j {
-                H[i * n + j] + shift
-            } else {
-                H[i * n + j]
-            };
-            let s = h - dot(&li[..j], lj);
-            if j < i {
-                li[j] = s / done[j * ld + j];
-            } else {
-                let hii = h;
-                if s <= pivot_tol * hii.abs() || s.is_nan() {
-                    // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
-                    // clearly negative pivot proves indefiniteness.
-                    return if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
-                        Factor::NotConvex
-                    } else {
-                        Factor::Singular
-                    };
-                }
-                li[i] = libm::sqrt(s);
+    // Right-looking Cholesky on U = L' (row-major upper triangle): every update is a
+    // contiguous row operation. Panels of four rows are factored, then update the rows
+    // below them in one pass each: U[i][i..] -= sum_t U[k+t][i] U[k+t][i..].
+    for k in 0..n {
+        let row = &mut U[k * n..(k + 1) * n];
+        row[..k].fill(0.0);
+        for (j, v) in row.iter_mut().enumerate().skip(k) {
+            *v = H[j * n + k];
+        }
+        row[k] += shift;
+    }
+    let mut k = 0;
+    while k < n {
+        let kb = (n - k).min(4);
+        for p in k..k + kb {
+            let (above, rest) = U.split_at_mut(p * n);
+            let rowp = &mut rest[..n];
+            for s in k..p {
+                let us = &above[s * n..(s + 1) * n];
+                axpy(-us[p], &us[p..n], &mut rowp[p..n]);
+            }
+            let hii = H[p * n + p] + shift;
+            let s = rowp[p];
+            if s <= pivot_tol * hii.abs() || s.is_nan() {
+                // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
+                // clearly negative pivot proves indefiniteness.
+                return if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
+                    Factor::NotConvex
+                } else {
+                    Factor::Singular
+                };
+            }
+            let d = libm::sqrt(s);
+            rowp[p] = d;
+            let inv = 1.0 / d;
+            for v in &mut rowp[p + 1..n] {
+                *v *= inv;
             }
         }
-        for v in &mut out[i * ld + i + 1..i * ld + n] {
-            *v = 0.0;
+        let (done, trail) = U.split_at_mut((k + kb) * n);
+        let panel = &done[k * n..];
+        for (ii, rowi) in trail.chunks_exact_mut(n).enumerate() {
+            let i = k + kb + ii;
+            if kb == 4 {
+                let c = [panel[i], panel[n + i], panel[2 * n + i], panel[3 * n + i]];
+                let rows = rowi[i..]
+                    .iter_mut()
+                    .zip(&panel[i..n])
+                    .zip(&panel[n + i..2 * n])
+                    .zip(&panel[2 * n + i..3 * n])
+                    .zip(&panel[3 * n + i..4 * n]);
+                for ((((o, a), b), e), d) in rows {
+                    *o -= (c[0] * a + c[1] * b) + (c[2] * e + c[3] * d);
+                }
+            } else {
+                for t in 0..kb {
+                    let ut = &panel[t * n..(t + 1) * n];
+                    axpy(-ut[i], &ut[i..n], &mut rowi[i..n]);
+                }
+            }
         }
+        k += kb;
+    }
+    // L = U' into out.
+    for i in 0..n {
+        let row = &mut out[i * ld..i * ld + n];
+        for (j, v) in row[..=i].iter_mut().enumerate() {
+            *v = U[j * n + i];
+        }
+        row[i + 1..].fill(0.0);
     }
     // In-place inverse, row by row: Linv[i][..i] = -(sum_k L[i][k] Linv[k][..=k]) / L[i][i].
     // Rows k of Linv are zero beyond k: four rows k0..k0+4 touch t[..k0 + 4] only.
@@ -210,7 +246,7 @@ mod tests {
         let mut Li = [0.0; 9];
         let mut tmp = [0.0; 3];
         assert_eq!(
-            cholesky_inverse(&H, 0.0, 3, 3, &mut Li, &mut tmp, 1e-14),
+            cholesky_inverse(&H, 0.0, 3, 3, &mut Li, &mut [0.0; 9], &mut tmp, 1e-14),
             Factor::Ok
         );
         for i in 0..3 {
@@ -227,13 +263,68 @@ mod tests {
         }
         let indefinite = [1.0, 2.0, 2.0, 1.0];
         assert_eq!(
-            cholesky_inverse(&indefinite, 0.0, 2, 2, &mut Li[..4], &mut tmp, 1e-14),
+            cholesky_inverse(
+                &indefinite,
+                0.0,
+                2,
+                2,
+                &mut Li[..4],
+                &mut [0.0; 4],
+                &mut tmp,
+                1e-14
+            ),
             Factor::NotConvex
         );
         let singular = [1.0, 1.0, 1.0, 1.0];
         assert_eq!(
-            cholesky_inverse(&singular, 0.0, 2, 2, &mut Li[..4], &mut tmp, 1e-14),
+            cholesky_inverse(
+                &singular,
+                0.0,
+                2,
+                2,
+                &mut Li[..4],
+                &mut [0.0; 4],
+                &mut tmp,
+                1e-14
+            ),
             Factor::Singular
         );
+    }
+
+    #[test]
+    fn panels_of_four_and_a_remainder_give_the_inverse_factor() {
+        // n = 11 (panels 4, 4, 3) with row stride 13: Linv H Linv' = I, zeros above the
+        // diagonal.
+        let (n, ld) = (11, 13);
+        let mut B = [0.0; 121];
+        for (k, v) in B.iter_mut().enumerate() {
+            *v = libm::sin(1.0 + 0.37 * k as f64);
+        }
+        let mut H = [0.0; 121];
+        for i in 0..n {
+            for j in 0..n {
+                H[i * n + j] = (0..n).map(|k| B[i * n + k] * B[j * n + k]).sum::<f64>();
+            }
+            H[i * n + i] += 0.5;
+        }
+        let mut Li = [7.0; 13 * 11];
+        let (mut U, mut tmp) = ([0.0; 121], [0.0; 11]);
+        assert_eq!(
+            cholesky_inverse(&H, 0.0, n, ld, &mut Li, &mut U, &mut tmp, 1e-14),
+            Factor::Ok
+        );
+        for i in 0..n {
+            assert!(Li[i * ld + i + 1..i * ld + n].iter().all(|v| *v == 0.0));
+            for j in 0..n {
+                let mut s = 0.0;
+                for k in 0..n {
+                    for l in 0..n {
+                        s += Li[i * ld + k] * H[k * n + l] * Li[j * ld + l];
+                    }
+                }
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((s - e).abs() < 1e-10, "{i} {j} {s}");
+            }
+        }
     }
 }

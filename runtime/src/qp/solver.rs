@@ -757,12 +757,14 @@ impl Kernel<'_> {
         self.w.hrow.fill(f64::NAN);
         self.prox = 0.0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
-        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.d, tol);
+        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
         if factor == Factor::Singular && self.s.prox > 0.0 {
             self.prox = self.s.prox;
             self.w.xprev.fill(0.0);
             self.w.feff.copy_from_slice(self.f);
-            factor = cholesky_inverse(self.H, self.prox, n, ld, self.w.Jt, self.w.d, tol);
+            factor = cholesky_inverse(
+                self.H, self.prox, n, ld, self.w.Jt, self.w.Li, self.w.d, tol,
+            );
         }
         match factor {
             Factor::Ok => {

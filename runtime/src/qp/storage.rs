@@ -33,7 +33,8 @@ pub struct QpDataRef<'a> {
 
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow m).
+/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow m). Li holds L' while
+/// H is factored, then a copy of L^-1.
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
