@@ -661,30 +661,58 @@ impl Solver {
             }
         }
         let qp::QpData { H, f, lb, ub, A, l, u, .. } = self.kernel.data_mut();
-        H.fill(0.0);
         f.fill(0.0);
         for s in 0..STEPS {
             for j in 0..=s {
                 let m1 = s - j;
                 for a in 0..JOINTS {
                     let sa = &SIGMA[a][m1];
-                    let ra = RHO[a][m1];
-                    let mut fa = DT * R_THETA_DOT * ra * self.theta_dot_free[s][a];
+                    let mut fa = DT * R_THETA_DOT * RHO[a][m1]
+                        * self.theta_dot_free[s][a];
                     for o in 0..3 {
                         fa += sa[o] * self.v[s][o][a];
                     }
                     f[j * JOINTS + a] += fa;
-                    for i in 0..=j {
-                        let m2 = s - i;
+                }
+            }
+        }
+        let Me = &self.M[STEPS - 1];
+        for j in (0..STEPS).rev() {
+            for i in 0..=j {
+                let (m1, m2) = (STEPS - 1 - j, STEPS - 1 - i);
+                for a in 0..JOINTS {
+                    let sa = &SIGMA[a][m1];
+                    let ra = RHO[a][m1];
+                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                    for b in 0..JOINTS {
+                        let sb = &SIGMA[b][m2];
+                        let mut h = sa[0] * Me[0][a][b] * sb[0]
+                            + sa[1] * Me[1][a][b] * sb[1] + sa[2] * Me[2][a][b] * sb[2];
+                        if a == b {
+                            h += DT * R_THETA_DOT * ra * RHO[b][m2];
+                        }
+                        if j + 1 < STEPS {
+                            h += H[row + JOINTS * VARIABLES + JOINTS + b];
+                        }
+                        H[row + b] = h;
+                    }
+                }
+                for w in j..STEPS - 1 {
+                    if p.modes[w + 1] == p.modes[w] {
+                        continue;
+                    }
+                    let (Mw, Mn) = (&self.M[w], &self.M[w + 1]);
+                    let (m1, m2) = (w - j, w - i);
+                    for a in 0..JOINTS {
+                        let sa = &SIGMA[a][m1];
+                        let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                         for b in 0..JOINTS {
                             let sb = &SIGMA[b][m2];
-                            let Ms = &self.M[s];
-                            let mut h = sa[0] * Ms[0][a][b] * sb[0]
-                                + sa[1] * Ms[1][a][b] * sb[1] + sa[2] * Ms[2][a][b] * sb[2];
-                            if a == b {
-                                h += DT * R_THETA_DOT * ra * RHO[b][m2];
+                            let mut h = 0.0;
+                            for o in 0..3 {
+                                h += sa[o] * (Mw[o][a][b] - Mn[o][a][b]) * sb[o];
                             }
-                            H[(j * JOINTS + a) * VARIABLES + i * JOINTS + b] += h;
+                            H[row + b] += h;
                         }
                     }
                 }
