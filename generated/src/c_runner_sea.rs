@@ -466,6 +466,14 @@ impl Solver {
             for q in 0..ROWS_PER_STAGE {
                 data.rho[s * ROWS_PER_STAGE + q] = ROW_PENALTY[q];
             }
+            let base = s * ROWS_PER_STAGE;
+            for a in 0..JOINTS {
+                let (rv, rs) = (base + a, base + JOINTS + a);
+                for j in 0..=s {
+                    data.A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
+                    data.A[rs * VARIABLES + j * JOINTS + a] = SIGMA[a][s - j][0];
+                }
+            }
         }
         Ok(Self {
             params: Params::default(),
@@ -730,10 +738,6 @@ impl Solver {
             for a in 0..JOINTS {
                 let rv = base + a;
                 let rs = base + JOINTS + a;
-                for j in 0..=s {
-                    A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
-                    A[rs * VARIABLES + j * JOINTS + a] = SIGMA[a][s - j][0];
-                }
                 let v = self.theta_dot_free[s][a];
                 l[rv] = -MOTOR_VELOCITY_MAX[a] - v;
                 u[rv] = MOTOR_VELOCITY_MAX[a] - v;
@@ -757,10 +761,10 @@ impl Solver {
                         d[a] = if active { acc } else { 0.0 };
                         free += d[a] * self.tau_free[s][0][a];
                     }
-                    for a in 0..JOINTS {
-                        for j in 0..=s {
-                            A[r * VARIABLES + j * JOINTS + a] = d[a]
-                                * SIGMA[a][s - j][0];
+                    let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
+                    for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
+                        for a in 0..JOINTS {
+                            block[a] = d[a] * SIGMA[a][s - j][0];
                         }
                     }
                     if active {

@@ -413,12 +413,22 @@ fn emit_solver() -> TokenStream {
             pub fn with_settings(settings: qp::Settings) -> Result<Self, qp::SetupError> {
                 let mut kernel = Kernel::new(qp::ArrayStorage::new(), settings)?;
                 // Structural zeros of A stay zero: per tick only the Toeplitz band of the plan
-                // columns is written. Row penalties are fixed.
+                // columns of the contact rows is written. Row penalties are fixed.
                 let data = kernel.data_mut();
                 data.A.fill(0.0);
                 for s in 0..STEPS {
                     for q in 0..ROWS_PER_STAGE {
                         data.rho[s * ROWS_PER_STAGE + q] = ROW_PENALTY[q];
+                    }
+                    // Motor velocity (eq. 6) and joint torque rows do not depend on the
+                    // parameters: written once.
+                    let base = s * ROWS_PER_STAGE;
+                    for a in 0..JOINTS {
+                        let (rv, rs) = (base + a, base + JOINTS + a);
+                        for j in 0..=s {
+                            data.A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
+                            data.A[rs * VARIABLES + j * JOINTS + a] = SIGMA[a][s - j][0];
+                        }
                     }
                 }
                 Ok(Self {
@@ -801,10 +811,6 @@ fn emit_condense() -> TokenStream {
                 for a in 0..JOINTS {
                     let rv = base + a;
                     let rs = base + JOINTS + a;
-                    for j in 0..=s {
-                        A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
-                        A[rs * VARIABLES + j * JOINTS + a] = SIGMA[a][s - j][0];
-                    }
                     let v = self.theta_dot_free[s][a];
                     l[rv] = -MOTOR_VELOCITY_MAX[a] - v;
                     u[rv] = MOTOR_VELOCITY_MAX[a] - v;
@@ -827,9 +833,10 @@ fn emit_condense() -> TokenStream {
                             d[a] = if active { acc } else { 0.0 };
                             free += d[a] * self.tau_free[s][0][a];
                         }
-                        for a in 0..JOINTS {
-                            for j in 0..=s {
-                                A[r * VARIABLES + j * JOINTS + a] = d[a] * SIGMA[a][s - j][0];
+                        let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
+                        for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
+                            for a in 0..JOINTS {
+                                block[a] = d[a] * SIGMA[a][s - j][0];
                             }
                         }
                         if active {
