@@ -484,6 +484,7 @@ impl Solver {
         for s in 0..STEPS {
             for q in 0..ROWS_PER_STAGE {
                 data.rho[s * ROWS_PER_STAGE + q] = ROW_PENALTY[q];
+                data.row_len[s * ROWS_PER_STAGE + q] = (s + 1) * JOINTS;
             }
             let base = s * ROWS_PER_STAGE;
             for a in 0..JOINTS {

@@ -419,6 +419,8 @@ fn emit_solver() -> TokenStream {
                 for s in 0..STEPS {
                     for q in 0..ROWS_PER_STAGE {
                         data.rho[s * ROWS_PER_STAGE + q] = ROW_PENALTY[q];
+                        // A row of stage k = s + 1 depends on tau_0..tau_s only.
+                        data.row_len[s * ROWS_PER_STAGE + q] = (s + 1) * JOINTS;
                     }
                     // Motor velocity (eq. 6) and joint torque rows do not depend on the
                     // parameters: written once.

@@ -56,7 +56,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 35] = [
+            let checks: [(&'static str, usize, usize); 36] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -65,6 +65,7 @@ impl<S: Storage> QpSolver<S> {
                 ("l", data.l.len(), m),
                 ("u", data.u.len(), m),
                 ("rho", data.rho.len(), m),
+                ("row_len", data.row_len.len(), m),
                 ("Jt", w.Jt.len(), cap * cap),
                 ("R", w.R.len(), cap * cap),
                 ("Li", w.Li.len(), n * n),
@@ -152,8 +153,8 @@ impl<S: Storage> QpSolver<S> {
         self.storage.data()
     }
 
-    /// Copies dense row-major data in (checking lengths), every row hard: a convenience for
-    /// tests and files.
+    /// Copies dense row-major data in (checking lengths), every row hard and dense: a
+    /// convenience for tests and files.
     pub fn load(
         &mut self,
         H: &[f64],
@@ -191,6 +192,7 @@ impl<S: Storage> QpSolver<S> {
         d.l.copy_from_slice(l);
         d.u.copy_from_slice(u);
         d.rho.fill(HARD);
+        d.row_len.fill(n);
         Ok(())
     }
 
@@ -349,6 +351,7 @@ impl<S: Storage> QpSolver<S> {
             l: data.l,
             u: data.u,
             rho: data.rho,
+            row_len: data.row_len,
             w,
         };
         let status = k.solve(q_warm);
@@ -405,6 +408,7 @@ struct Kernel<'a> {
     l: &'a [f64],
     u: &'a [f64],
     rho: &'a [f64],
+    row_len: &'a [usize],
     w: Work<'a>,
 }
 
@@ -453,13 +457,16 @@ impl Kernel<'_> {
         if side > 0 { lo } else { -hi }
     }
 
+    /// The support of row i of A (the entries beyond are zero, [`QpData::row_len`]).
     fn row(&self, i: usize) -> &[f64] {
-        &self.A[i * self.n..(i + 1) * self.n]
+        let n = self.n;
+        &self.A[i * n..i * n + self.row_len[i].min(n)]
     }
 
     /// a_i'x - s_i (s_i = 0 while row i has no coordinate).
     fn row_value(&self, i: usize) -> f64 {
-        let v = dot(self.row(i), &self.w.x[..self.n]);
+        let row = self.row(i);
+        let v = dot(row, &self.w.x[..row.len()]);
         let t = self.w.slot[i];
         if t == NONE { v } else { v - self.w.x[t] }
     }
@@ -619,7 +626,7 @@ impl Kernel<'_> {
             if rho.is_nan() || rho <= 0.0 {
                 return Err(Status::InvalidInput(InputError::InvalidPenalty(i)));
             }
-            let row = &self.A[i * n..(i + 1) * n];
+            let row = self.row(i);
             let ss = dot(row, row);
             // Else (also for NaN) look for the culprit.
             if !entries_below_1e19(ss)
@@ -967,8 +974,15 @@ impl Kernel<'_> {
                 idx[j] = idx[0];
             }
             let vals = {
-                let row = |i: usize| &self.A[i * n..(i + 1) * n];
-                dot4(idx.map(row), &self.w.x[..n])
+                // Four supports: the common prefix in one pass, then each row's tail.
+                let rows = idx.map(|i| self.row(i));
+                let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
+                let x = &self.w.x[..n];
+                let mut v = dot4(rows, &x[..common]);
+                for (vk, r) in v.iter_mut().zip(rows) {
+                    *vk += dot(&r[common..], &x[common..r.len()]);
+                }
+                v
             };
             for (&i, &ax) in idx[..take].iter().zip(&vals) {
                 let t = self.w.slot[i];
@@ -1031,21 +1045,23 @@ impl Kernel<'_> {
         if !h.is_nan() {
             return h;
         }
-        // |L^-1 a|^2; row j of L^-1 is zero beyond j, so rows j..j+4 need a[..j + 4] only.
+        // |L^-1 a|^2; row j of L^-1 is zero beyond j and a beyond its support, so rows
+        // j..j+4 need a[..min(j + 4, support)] only.
         let n = self.n;
-        let row = &self.A[i * n..(i + 1) * n];
+        let row = self.row(i);
         let Li = &*self.w.Li;
         let quads = n / 4;
         let mut ss = 0.0;
         for b in 0..quads {
             let j = 4 * b;
-            let len = j + 4;
+            let len = (j + 4).min(row.len());
             let r = |k: usize| &Li[(j + k) * n..(j + k) * n + len];
             let v = dot4([r(0), r(1), r(2), r(3)], &row[..len]);
             ss += v.iter().map(|t| t * t).sum::<f64>();
         }
         for j in 4 * quads..n {
-            let v = dot(&Li[j * n..j * n + j + 1], &row[..j + 1]);
+            let len = (j + 1).min(row.len());
+            let v = dot(&Li[j * n..j * n + len], &row[..len]);
             ss += v * v;
         }
         if self.soft(i) {
@@ -1067,8 +1083,9 @@ impl Kernel<'_> {
                 *dj = s * self.w.Jt[j * ld + c];
             }
         } else {
-            let row = &self.A[(c - n) * n..(c - n + 1) * n];
-            let t = self.w.slot[c - n];
+            let (i, A) = (c - n, self.A);
+            let row = &A[i * n..i * n + self.row_len[i].min(n)];
+            let t = self.w.slot[i];
             let Jt = &*self.w.Jt;
             let jr = |j: usize| &Jt[j * ld..j * ld + nw];
             let quads = nw / 4;
@@ -1078,7 +1095,7 @@ impl Kernel<'_> {
                 d[j..j + 4].copy_from_slice(&v);
             }
             for (j, dj) in d.iter_mut().enumerate().skip(4 * quads) {
-                *dj = dot(&jr(j)[..n], row);
+                *dj = dot(&jr(j)[..row.len()], row);
             }
             for (j, dj) in d.iter_mut().enumerate() {
                 let v = if t != NONE { *dj - Jt[j * ld + t] } else { *dj };

@@ -16,6 +16,10 @@ pub struct QpData<'a> {
     /// Penalty of each row: [`super::HARD`] (the default) for a hard row, a finite value > 0
     /// for a soft row `l_i <= a_i'x - s_i <= u_i` whose free slack costs `rho_i/2 s_i^2`.
     pub rho: &'a mut [f64],
+    /// Support of each row: row i of A is `A[i][..row_len[i]]` followed by zeros (entries
+    /// beyond are not read; n, the default, for a dense row; values above n count as n).
+    /// Block-lower-triangular rows of a condensed MPC touch only the first stages' inputs.
+    pub row_len: &'a mut [usize],
 }
 
 /// Read-only view of the problem data.
@@ -29,6 +33,7 @@ pub struct QpDataRef<'a> {
     pub l: &'a [f64],
     pub u: &'a [f64],
     pub rho: &'a [f64],
+    pub row_len: &'a [usize],
 }
 
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li N*N;
@@ -111,6 +116,7 @@ macro_rules! parts_impl {
                     l: &mut self.l[..],
                     u: &mut self.u[..],
                     rho: &mut self.rho[..],
+                    row_len: &mut self.row_len[..],
                 },
                 Work {
                     Jt: $flat!(mut self.Jt),
@@ -153,6 +159,7 @@ macro_rules! parts_impl {
                 l: &self.l[..],
                 u: &self.u[..],
                 rho: &self.rho[..],
+                row_len: &self.row_len[..],
             }
         }
         fn work(&self) -> WorkRef<'_> {
@@ -191,6 +198,7 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     l: [f64; M],
     u: [f64; M],
     rho: [f64; M],
+    row_len: [usize; M],
     Jt: [[f64; W]; W],
     R: [[f64; W]; W],
     Li: [[f64; N]; N],
@@ -232,6 +240,7 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             l: [f64::NEG_INFINITY; M],
             u: [f64::INFINITY; M],
             rho: [super::HARD; M],
+            row_len: [N; M],
             Jt: [[0.0; W]; W],
             R: [[0.0; W]; W],
             Li: [[0.0; N]; N],
@@ -316,6 +325,7 @@ mod vec_storage {
         l: Vec<f64>,
         u: Vec<f64>,
         rho: Vec<f64>,
+        row_len: Vec<usize>,
         Jt: Vec<f64>,
         R: Vec<f64>,
         Li: Vec<f64>,
@@ -367,6 +377,7 @@ mod vec_storage {
                 l: vec![f64::NEG_INFINITY; m],
                 u: vec![f64::INFINITY; m],
                 rho: vec![crate::qp::HARD; m],
+                row_len: vec![n; m],
                 Jt: vec![0.0; w * w],
                 R: vec![0.0; w * w],
                 Li: vec![0.0; n * n],
