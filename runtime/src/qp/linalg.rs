@@ -132,12 +132,12 @@ pub(crate) fn cholesky_inverse(
     pivot_tol: f64,
 ) -> Factor {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
-    // Right-looking Cholesky on U = L' (row-major upper triangle): every update is a
-    // contiguous row operation. Panels of four rows are factored, then update the rows
-    // below them in one pass each: U[i][i..] -= sum_t U[k+t][i] U[k+t][i..].
+    // Right-looking Cholesky on U = L' (row-major upper triangle; below its diagonal U is
+    // neither written nor read): every update is a contiguous row operation. Panels of four
+    // rows are factored, then update the rows below them in one pass each:
+    // U[i][i..] -= sum_t U[k+t][i] U[k+t][i..] (exact-length slices: no bounds checks).
     for k in 0..n {
         let row = &mut U[k * n..(k + 1) * n];
-        row[..k].fill(0.0);
         for (j, v) in row.iter_mut().enumerate().skip(k) {
             *v = H[j * n + k];
         }
@@ -177,14 +177,15 @@ pub(crate) fn cholesky_inverse(
             let i = k + kb + ii;
             if kb == 4 {
                 let c = [panel[i], panel[n + i], panel[2 * n + i], panel[3 * n + i]];
-                let rows = rowi[i..]
-                    .iter_mut()
-                    .zip(&panel[i..n])
-                    .zip(&panel[n + i..2 * n])
-                    .zip(&panel[2 * n + i..3 * n])
-                    .zip(&panel[3 * n + i..4 * n]);
-                for ((((o, a), b), e), d) in rows {
-                    *o -= (c[0] * a + c[1] * b) + (c[2] * e + c[3] * d);
+                let len = n - i;
+                let o = &mut rowi[i..n];
+                let (a, b) = (&panel[i..i + len], &panel[n + i..n + i + len]);
+                let (e, d) = (
+                    &panel[2 * n + i..2 * n + i + len],
+                    &panel[3 * n + i..3 * n + i + len],
+                );
+                for t in 0..len {
+                    o[t] -= (c[0] * a[t] + c[1] * b[t]) + (c[2] * e[t] + c[3] * d[t]);
                 }
             } else {
                 for t in 0..kb {
