@@ -186,7 +186,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (2 N^2 + 2 W^2 + N M + 10 M + 4 N + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (2 N^2 + 2 W^2 + N M + 11 M + 4 N + 10 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
