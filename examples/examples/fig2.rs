@@ -5,7 +5,7 @@
 use clap::Parser;
 use mpc_examples::figures;
 use mpc_examples::plant::PlantOptions;
-use mpc_examples::scenario::{Distribution, Log, ScenarioOptions, run_scenario};
+use mpc_examples::scenario::{Actuation, Distribution, Log, ScenarioOptions, run_scenario};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,6 +32,9 @@ struct Args {
     /// Damping ratio of ES-pi's motor-side (eta) subsystem, both runs.
     #[arg(long, default_value_t = ScenarioOptions::default().joint_xi)]
     joint_xi: f64,
+    /// Visco-elastic joints (specs/c_runner_vea.json, VES-pi) instead of series-elastic ones.
+    #[arg(long)]
+    visco_elastic: bool,
     /// Plant link masses and inertias over the controller model's (model mismatch).
     #[arg(long, default_value_t = 1.0)]
     mass_scale: f64,
@@ -71,6 +74,11 @@ fn run(args: &Args) -> Result<bool, Box<dyn std::error::Error>> {
         shift: (0.1, args.shift_end),
         lift_height: args.lift_height,
         joint_xi: args.joint_xi,
+        actuation: if args.visco_elastic {
+            Actuation::ViscoElastic
+        } else {
+            Actuation::SeriesElastic
+        },
         plant: PlantOptions {
             mass_scale: args.mass_scale,
             ..PlantOptions::default()

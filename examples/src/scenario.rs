@@ -75,6 +75,26 @@ pub enum Distribution {
     Predictive,
 }
 
+/// Which actuators the C-Runner has: the spec (and so the generated MPC and ES-pi or
+/// VES-pi) of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Actuation {
+    /// `specs/c_runner_sea.json`, ES-pi (eq. 17).
+    #[default]
+    SeriesElastic,
+    /// `specs/c_runner_vea.json`, VES-pi (eq. 12).
+    ViscoElastic,
+}
+
+impl Actuation {
+    fn spec_path(self) -> &'static str {
+        match self {
+            Self::SeriesElastic => "specs/c_runner_sea.json",
+            Self::ViscoElastic => "specs/c_runner_vea.json",
+        }
+    }
+}
+
 /// Timing and geometry of the experiment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioOptions {
@@ -101,6 +121,7 @@ pub struct ScenarioOptions {
     pub left_leg: [f64; 2],
     /// Damping ratio `xi` of ES-pi's `eta` subsystem (both runs), `>= 0`.
     pub joint_xi: f64,
+    pub actuation: Actuation,
     pub plant: PlantOptions,
     /// Stop the run at a fall.
     pub stop_on_fall: bool,
@@ -119,6 +140,7 @@ impl Default for ScenarioOptions {
             lift_duration: 0.3,
             left_leg: [0.15, -0.6],
             joint_xi: JOINT_XI,
+            actuation: Actuation::SeriesElastic,
             plant: PlantOptions::default(),
             stop_on_fall: true,
         }
@@ -295,7 +317,7 @@ fn run_on_this_thread(
         path: path.clone(),
         reason: e.to_string(),
     })?;
-    let spec = mpc_spec::Spec::load(root("specs/c_runner_sea.json"))
+    let spec = mpc_spec::Spec::load(root(opts.actuation.spec_path()))
         .map_err(|e| ScenarioError::Spec(e.to_string()))?;
     let model = RobotModel::from_urdf_str(&urdf, BaseKind::Planar, &JOINTS)
         .map_err(|e| ScenarioError::Robot(e.to_string()))?;
@@ -328,20 +350,37 @@ fn run_on_this_thread(
             )
         }
         Distribution::Predictive => {
-            let solver = Box::new(
-                mpc_generated::c_runner_sea::Solver::new()
-                    .map_err(|e| ScenarioError::Solver(format!("{e:?}")))?,
-            );
-            let mut c = Controller::<NJ, _>::predictive_boxed(&model, cfg, solver)?;
-            simulate(
-                &mut c,
-                &mut plant,
-                dist,
-                opts,
-                opts.mpc_release,
-                &limits,
-                observe,
-            )
+            let setup = |e: mpc_runtime::qp::SetupError| ScenarioError::Solver(format!("{e:?}"));
+            match opts.actuation {
+                Actuation::SeriesElastic => {
+                    let solver =
+                        Box::new(mpc_generated::c_runner_sea::Solver::new().map_err(setup)?);
+                    let mut c = Controller::<NJ, _>::predictive_boxed(&model, cfg, solver)?;
+                    simulate(
+                        &mut c,
+                        &mut plant,
+                        dist,
+                        opts,
+                        opts.mpc_release,
+                        &limits,
+                        observe,
+                    )
+                }
+                Actuation::ViscoElastic => {
+                    let solver =
+                        Box::new(mpc_generated::c_runner_vea::Solver::new().map_err(setup)?);
+                    let mut c = Controller::<NJ, _>::predictive_boxed(&model, cfg, solver)?;
+                    simulate(
+                        &mut c,
+                        &mut plant,
+                        dist,
+                        opts,
+                        opts.mpc_release,
+                        &limits,
+                        observe,
+                    )
+                }
+            }
         }
     }
 }
