@@ -355,34 +355,38 @@ fn run_on_this_thread(
                 Actuation::SeriesElastic => {
                     let solver =
                         Box::new(mpc_generated::c_runner_sea::Solver::new().map_err(setup)?);
-                    let mut c = Controller::<NJ, _>::predictive_boxed(&model, cfg, solver)?;
-                    simulate(
-                        &mut c,
-                        &mut plant,
-                        dist,
-                        opts,
-                        opts.mpc_release,
-                        &limits,
-                        observe,
-                    )
+                    run_predictive(solver, &model, cfg, &mut plant, opts, &limits, observe)
                 }
                 Actuation::ViscoElastic => {
                     let solver =
                         Box::new(mpc_generated::c_runner_vea::Solver::new().map_err(setup)?);
-                    let mut c = Controller::<NJ, _>::predictive_boxed(&model, cfg, solver)?;
-                    simulate(
-                        &mut c,
-                        &mut plant,
-                        dist,
-                        opts,
-                        opts.mpc_release,
-                        &limits,
-                        observe,
-                    )
+                    run_predictive(solver, &model, cfg, &mut plant, opts, &limits, observe)
                 }
             }
         }
     }
+}
+
+/// The MPC run with one generated solver.
+fn run_predictive<P: PredictiveSolver>(
+    solver: Box<P>,
+    model: &RobotModel,
+    cfg: ControllerConfig,
+    plant: &mut Plant,
+    opts: &ScenarioOptions,
+    limits: &Limits,
+    observe: Observer<'_>,
+) -> Result<Log, ScenarioError> {
+    let mut c = Controller::<NJ, _>::predictive_boxed(model, cfg, solver)?;
+    simulate(
+        &mut c,
+        plant,
+        Distribution::Predictive,
+        opts,
+        opts.mpc_release,
+        limits,
+        observe,
+    )
 }
 
 struct Limits {
