@@ -147,6 +147,31 @@ fn summary<S: Generated>(name: &str, spec: &Spec, solver: &mut S, seqs: &[Sequen
     );
 }
 
+/// Runs the next `iters` ticks of the measured set in turn (`cursor` keeps the place) and sums
+/// the time from the instant `prepare` returns to the end of the tick (parameters copied in,
+/// solved): `prepare` does the untimed set-up of tick `t` of `seq` and may start the clock
+/// earlier by returning an earlier instant.
+fn timed_ticks<S: Generated>(
+    solver: &mut S,
+    seqs: &[Sequence<S::Params>],
+    measured: &[(usize, usize)],
+    cursor: &mut usize,
+    iters: u64,
+    prepare: impl Fn(&mut S, &Sequence<S::Params>, usize) -> Instant,
+) -> Duration {
+    let mut total = Duration::ZERO;
+    for _ in 0..iters {
+        let (s, t) = measured[*cursor % measured.len()];
+        *cursor += 1;
+        let seq = &seqs[s];
+        let start = prepare(solver, seq, t);
+        solver.fixed_params().clone_from(&seq.fixed[t]);
+        black_box(solver.solve());
+        total += start.elapsed();
+    }
+    total
+}
+
 fn bench_spec<S: Generated>(c: &mut Criterion, file: &str, summarize: bool) {
     let path = format!("{}/../specs/{file}.json", env!("CARGO_MANIFEST_DIR"));
     let spec = Spec::load(&path).expect("shipped spec is valid");
@@ -166,58 +191,57 @@ fn bench_spec<S: Generated>(c: &mut Criterion, file: &str, summarize: bool) {
     let mut cursor = 0;
     group.bench_function("warm", |b| {
         b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for _ in 0..iters {
-                let (s, t) = measured[cursor % measured.len()];
-                cursor += 1;
-                if t == 1 {
-                    // A new sequence: its first instance, untimed, sets the working set.
-                    solver.reset_warm_start();
-                    solver.fixed_params().clone_from(&seqs[s].fixed[0]);
-                    solver.solve();
-                }
-                let start = Instant::now();
-                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
-                black_box(solver.solve());
-                total += start.elapsed();
-            }
-            total
+            timed_ticks(
+                solver.as_mut(),
+                &seqs,
+                &measured,
+                &mut cursor,
+                iters,
+                |solver, seq, t| {
+                    if t == 1 {
+                        // A new sequence: its first instance sets the working set.
+                        solver.reset_warm_start();
+                        solver.fixed_params().clone_from(&seq.fixed[0]);
+                        solver.solve();
+                    }
+                    Instant::now()
+                },
+            )
         })
     });
-
     // The same instance again, warm from its own solution: the tick's fixed cost.
     let mut cursor = 0;
     group.bench_function("warm_same", |b| {
         b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for _ in 0..iters {
-                let (s, t) = measured[cursor % measured.len()];
-                cursor += 1;
-                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
-                solver.solve();
-                let start = Instant::now();
-                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
-                black_box(solver.solve());
-                total += start.elapsed();
-            }
-            total
+            timed_ticks(
+                solver.as_mut(),
+                &seqs,
+                &measured,
+                &mut cursor,
+                iters,
+                |solver, seq, t| {
+                    solver.fixed_params().clone_from(&seq.fixed[t]);
+                    solver.solve();
+                    Instant::now()
+                },
+            )
         })
     });
-
     let mut cursor = 0;
     group.bench_function("cold", |b| {
         b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for _ in 0..iters {
-                let (s, t) = measured[cursor % measured.len()];
-                cursor += 1;
-                let start = Instant::now();
-                solver.reset_warm_start();
-                solver.fixed_params().clone_from(&seqs[s].fixed[t]);
-                black_box(solver.solve());
-                total += start.elapsed();
-            }
-            total
+            timed_ticks(
+                solver.as_mut(),
+                &seqs,
+                &measured,
+                &mut cursor,
+                iters,
+                |solver, _, _| {
+                    let start = Instant::now();
+                    solver.reset_warm_start();
+                    start
+                },
+            )
         })
     });
 
