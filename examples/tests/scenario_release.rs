@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 use mpc_examples::figures;
 use mpc_examples::scenario::{
-    Distribution, Log, ScenarioOptions, run_scenario, wrenches_of_torque,
+    Actuation, Distribution, Log, ScenarioOptions, run_scenario, wrenches_of_torque,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -156,6 +156,32 @@ fn mpc_unloads_the_right_foot_before_the_release() {
         s.com_goal
     );
     check_lift_and_stance("mpc", &mpc, 1.1, 0.015);
+}
+
+/// The same release with `specs/c_runner_vea.json` (knees and ankles visco-elastic, VES-pi):
+/// balanced, within the limits, the right foot unloaded to a few % of m g (6 % remain: less
+/// clean than the series-elastic run) and lifted. With the motor-torque weight at 1e-4 it
+/// fell at 0.60 s (see the spec's description).
+#[test]
+fn mpc_visco_elastic_balances_through_the_release() {
+    let opts = ScenarioOptions {
+        duration: 1.6,
+        actuation: Actuation::ViscoElastic,
+        ..ScenarioOptions::default()
+    };
+    let mpc = run_scenario(Distribution::Predictive, opts.clone()).unwrap();
+    assert!(!mpc.fell, "fell at {:.3} s", mpc.duration());
+    assert!((mpc.duration() - 1.6).abs() < 1e-9);
+    let mg = mpc.weight;
+    let f = mpc.desired_normal_force(RIGHT, opts.mpc_release).unwrap();
+    eprintln!(
+        "mpc vea: right force at release {f:.2} N ({:.1} % of m g)",
+        100.0 * f / mg
+    );
+    assert!(f.abs() < 0.1 * mg, "right force at release {f} N");
+    assert_eq!(mpc.limit_violations(), 0);
+    assert_eq!(mpc.fallbacks(), 0);
+    check_lift_and_stance("mpc vea", &mpc, 1.1, 0.015);
 }
 
 /// The instantaneous QP's run balances through the release and the lift too (Fig. 2, red:

@@ -367,9 +367,9 @@ const COM_WEIGHT: [[f64; BASE_DOFS]; 3] = [
     [1e-7, 1e-7, 1e-7],
 ];
 /// Weight of a contact's rows in interaction mode, for the same three terms.
-const INTERACTION_WEIGHT: [f64; 3] = [10.0, 1.0, 0.01];
+const INTERACTION_WEIGHT: [f64; 3] = [10.0, 0.0001, 1e-7];
 /// R_tau_m, R_tau_m_dot, R_theta_dot of Gamma_R (eq. 26).
-const R_TAU: f64 = 0.0001;
+const R_TAU: f64 = 0.01;
 const R_TAU_RATE: f64 = 1e-5;
 const R_THETA_DOT: f64 = 0.001;
 /// lambda^2 of the damped inverse of J_C,i,l (Sec. VI.A).

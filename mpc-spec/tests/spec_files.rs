@@ -82,7 +82,14 @@ fn c_runner_specs_carry_the_paper_numbers() {
         assert_eq!(s.cost.task.com, [1.0; 3]);
         assert_eq!(s.cost.task.interaction, 10.0);
         assert_eq!(s.cost.task_accel.as_ref().unwrap().com, [1e-7; 3]);
-        assert_eq!(s.cost.regularization.motor_torque, 1e-4);
+        // Heavier for the visco-elastic spec: its closed loop needs internal torque to cost.
+        let motor_torque = if file == "c_runner_vea.json" {
+            1e-2
+        } else {
+            1e-4
+        };
+        assert_eq!(s.cost.regularization.motor_torque, motor_torque);
+        assert_eq!(s.cost.task_rate.as_ref().unwrap().interaction, 1e-4);
         let c = s.constraints;
         assert_eq!(c.motor_torque, Hardness::Hard);
         assert_eq!(
