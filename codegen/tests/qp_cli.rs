@@ -54,6 +54,34 @@ fn solves_a_good_file_with_both_solvers() {
     std::fs::remove_file(path).ok();
 }
 
+/// A linear program (P = 0): minimize -x0 - x1 s.t. x0 + 2 x1 <= 4, 3 x0 + x1 <= 6, x >= 0.
+/// The two rows meet at the unique optimum (1.6, 1.2), objective -2.8.
+const LP: &str = r#"{"P": [[0, 0], [0, 0]], "q": [-1, -1], "G": [[1, 2], [3, 1]], "h": [4, 6],
+    "lb": [0, 0], "ub": [1e20, 1e20]}"#;
+
+#[test]
+fn a_singular_p_is_solved_by_proximal_iterations_unless_prox_is_0() {
+    let path = write("lp", LP);
+    let p = path.to_str().unwrap();
+    let out = run(&["qp", "solve", p, "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "solved");
+    let x: Vec<f64> = serde_json::from_value(v["x"].clone()).unwrap();
+    assert!(
+        (x[0] - 1.6).abs() < 1e-8 && (x[1] - 1.2).abs() < 1e-8,
+        "{x:?}"
+    );
+    assert!((v["objective"].as_f64().unwrap() + 2.8).abs() < 1e-8);
+    let out = run(&["qp", "solve", p, "--json", "--prox", "0"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "numerical_error");
+    let out = run(&["qp", "solve", p, "--prox", "-1"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--prox -1"));
+    std::fs::remove_file(path).ok();
+}
+
 #[test]
 fn malformed_files_fail_with_a_named_field() {
     for (name, text, expected) in [

@@ -8,7 +8,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use mpc_runtime::qp::{QpSolver, Settings, VecStorage};
+use mpc_runtime::qp::{QpSolver, SettingsBuilder, VecStorage};
 use mpc_spec::exchange::{DenseQp, QpFile};
 
 /// Which solver to run.
@@ -34,6 +34,12 @@ pub struct Args {
     /// The solver.
     #[arg(long, value_enum, default_value_t = SolverChoice::Kernel)]
     pub solver: SolverChoice,
+    /// Kernel only: proximal weight for a numerically singular (positive semidefinite) P,
+    /// relative to max(1, max_j |P_jj|); used only when the factorization of P fails
+    /// (linear programs, rank-deficient costs), a positive definite P is solved as is. 0
+    /// reports a singular P as `numerical_error`.
+    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
+    pub prox: f64,
 }
 
 /// What one solve reports.
@@ -70,7 +76,15 @@ pub fn run(args: &Args) -> ExitCode {
     let mut outcome = None;
     match args.solver {
         SolverChoice::Kernel => {
-            let mut solver = match QpSolver::new(VecStorage::new(qp.n, qp.m), Settings::default()) {
+            let scale = (0..qp.n).fold(1.0f64, |a, j| a.max(qp.H[j * qp.n + j].abs()));
+            let settings = match SettingsBuilder::default().prox(args.prox * scale).build() {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("mpc-codegen qp solve: --prox {}: {e}", args.prox);
+                    return ExitCode::FAILURE;
+                }
+            };
+            let mut solver = match QpSolver::new(VecStorage::new(qp.n, qp.m), settings) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("mpc-codegen qp solve: {e}");
