@@ -488,6 +488,8 @@ impl Solver {
             }
             let base = s * ROWS_PER_STAGE;
             for a in 0..JOINTS {
+                data.lb[s * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
+                data.ub[s * JOINTS + a] = MOTOR_TORQUE_MAX[a];
                 let (rv, rs) = (base + a, base + JOINTS + a);
                 for j in 0..=s {
                     data.A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
@@ -669,7 +671,7 @@ impl Solver {
                 self.c += 0.5 * DT * R_THETA_DOT * v * v;
             }
         }
-        let qp::QpData { H, f, lb, ub, A, l, u, .. } = self.kernel.data_mut();
+        let qp::QpData { H, f, A, l, u, .. } = self.kernel.data_mut();
         f.fill(0.0);
         for s in 0..STEPS {
             for j in 0..=s {
@@ -742,58 +744,66 @@ impl Solver {
             f[a] -= rate * p.tau_prev[a];
             self.c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
         }
-        for r in 0..PLAN {
-            for c in r + 1..PLAN {
-                H[r * VARIABLES + c] = H[c * VARIABLES + r];
+        for j in 0..STEPS {
+            for i in 0..=j {
+                for a in 0..JOINTS {
+                    let (r, c) = (j * JOINTS + a, i * JOINTS);
+                    let bs = if i == j { a } else { JOINTS };
+                    for b in 0..bs {
+                        H[(c + b) * VARIABLES + r] = H[r * VARIABLES + c + b];
+                    }
+                }
             }
         }
-        for j in 0..STEPS {
-            for a in 0..JOINTS {
-                lb[j * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
-                ub[j * JOINTS + a] = MOTOR_TORQUE_MAX[a];
+        let mut d = [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS];
+        for i in 0..CONTACTS {
+            for q in 0..CONTACT_ROWS {
+                for rr in 0..WRENCH_DIM {
+                    let c = CONTACT_ROW_COEF[i][q][rr];
+                    if c != 0.0 {
+                        let x = &self.X[i * WRENCH_DIM + rr];
+                        for a in 0..JOINTS {
+                            d[i][q][a] -= c * x[a];
+                        }
+                    }
+                }
             }
         }
         for s in 0..STEPS {
             let base = s * ROWS_PER_STAGE;
+            let tau = &self.tau_free[s][0];
             for a in 0..JOINTS {
                 let rv = base + a;
                 let rs = base + JOINTS + a;
                 let v = self.theta_dot_free[s][a];
                 l[rv] = -MOTOR_VELOCITY_MAX[a] - v;
                 u[rv] = MOTOR_VELOCITY_MAX[a] - v;
-                let t = self.tau_free[s][0][a];
-                l[rs] = -SPRING_TORQUE_MAX[a] - t;
-                u[rs] = SPRING_TORQUE_MAX[a] - t;
+                l[rs] = -SPRING_TORQUE_MAX[a] - tau[a];
+                u[rs] = SPRING_TORQUE_MAX[a] - tau[a];
             }
             for i in 0..CONTACTS {
                 let active = p.modes[s][i] == ContactMode::Balancing;
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
-                    let mut d = [0.0; JOINTS];
+                    let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
+                    if !active {
+                        row.fill(0.0);
+                        l[r] = f64::NEG_INFINITY;
+                        u[r] = f64::INFINITY;
+                        continue;
+                    }
+                    let d = &d[i][q];
                     let mut free = 0.0;
                     for a in 0..JOINTS {
-                        let mut acc = 0.0;
-                        for rr in 0..WRENCH_DIM {
-                            acc
-                                -= CONTACT_ROW_COEF[i][q][rr]
-                                    * self.X[i * WRENCH_DIM + rr][a];
-                        }
-                        d[a] = if active { acc } else { 0.0 };
-                        free += d[a] * self.tau_free[s][0][a];
+                        free += d[a] * tau[a];
                     }
-                    let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
                     for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
                         for a in 0..JOINTS {
                             block[a] = d[a] * SIGMA[a][s - j][0];
                         }
                     }
-                    if active {
-                        l[r] = CONTACT_ROW_LO[i][q] - free;
-                        u[r] = CONTACT_ROW_HI[i][q] - free;
-                    } else {
-                        l[r] = f64::NEG_INFINITY;
-                        u[r] = f64::INFINITY;
-                    }
+                    l[r] = CONTACT_ROW_LO[i][q] - free;
+                    u[r] = CONTACT_ROW_HI[i][q] - free;
                 }
             }
         }
