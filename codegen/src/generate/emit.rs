@@ -153,8 +153,15 @@ fn emit_joint_tables(spec: &Spec, tables: &[JointTables]) -> TokenStream {
     let a_d = tables.iter().map(|t| mat(&t.A_d));
     let b_d = tables.iter().map(|t| vec2(&t.B_d));
     let e_d = tables.iter().map(|t| mat(&t.E_d));
-    let sigma = tables.iter().map(|t| f64_array2(&t.sigma));
-    let rho = tables.iter().map(|t| f64_array(&t.rho));
+    let steps = spec.horizon.steps;
+    // Stage-major, joint-minor: a stage's row over the joints is contiguous.
+    let sigma = (0..steps).map(|m| {
+        let orders: Vec<Vec<f64>> = (0..3)
+            .map(|o| tables.iter().map(|t| t.sigma[m][o]).collect())
+            .collect();
+        f64_array2(&orders)
+    });
+    let rho = (0..steps).map(|m| f64_array(&tables.iter().map(|t| t.rho[m]).collect::<Vec<_>>()));
     let sigma_prev = f64_array(&tables.iter().map(|t| t.sigma_prev).collect::<Vec<_>>());
     let joints = &spec.joints;
     let names = joints.iter().map(|j| j.name.as_str());
@@ -203,11 +210,12 @@ fn emit_joint_tables(spec: &Spec, tables: &[JointTables]) -> TokenStream {
         const B_D: [[f64; 2]; JOINTS] = [#(#b_d),*];
         /// E_d of each joint: the held link state Q_k enters through it.
         const E_D: [[[f64; 2]; 2]; JOINTS] = [#(#e_d),*];
-        /// SIGMA[a][m] = d(tau_hat, tau_hat_dot, tau_hat_ddot)_k / d tau_j of joint a at lag
-        /// m = k - 1 - j (eq. 5 with 23, 33): the condensed prediction, lower-triangular Toeplitz.
-        const SIGMA: [[[f64; 3]; STEPS]; JOINTS] = [#(#sigma),*];
-        /// RHO[a][m] = d theta_dot_k / d tau_j at lag m (eq. 6, 26).
-        const RHO: [[f64; STEPS]; JOINTS] = [#(#rho),*];
+        /// SIGMA[m][o][a] = d(tau_hat, tau_hat_dot, tau_hat_ddot)_k / d tau_j (order o) of joint
+        /// a at lag m = k - 1 - j (eq. 5 with 23, 33): the condensed prediction,
+        /// lower-triangular Toeplitz.
+        const SIGMA: [[[f64; JOINTS]; 3]; STEPS] = [#(#sigma),*];
+        /// RHO[m][a] = d theta_dot_k / d tau_j of joint a at lag m (eq. 6, 26).
+        const RHO: [[f64; JOINTS]; STEPS] = [#(#rho),*];
         /// d tau_hat_ddot_1 / d tau_-1: the last applied torque enters the first rate (eq. 33).
         const SIGMA_PREV: [f64; JOINTS] = #sigma_prev;
     }
@@ -387,7 +395,8 @@ fn emit_solver() -> TokenStream {
             tau_free: [[[f64; JOINTS]; 3]; STEPS],
             /// Free theta_dot at stages 1..N.
             theta_dot_free: [[f64; JOINTS]; STEPS],
-            /// dt T' G_o,k T: stage weights of the three task terms.
+            /// dt T' G_o,k T: stage weights of the three task terms, written at the first stage
+            /// of every run of equal contact modes (the other stages of a run share it).
             M: [[[[f64; JOINTS]; JOINTS]; 3]; STEPS],
             /// dt T' G_o,k (T tau_free - W_o,k).
             v: [[[f64; JOINTS]; 3]; STEPS],
@@ -430,8 +439,8 @@ fn emit_solver() -> TokenStream {
                         data.ub[s * JOINTS + a] = MOTOR_TORQUE_MAX[a];
                         let (rv, rs) = (base + a, base + JOINTS + a);
                         for j in 0..=s {
-                            data.A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
-                            data.A[rs * VARIABLES + j * JOINTS + a] = SIGMA[a][s - j][0];
+                            data.A[rv * VARIABLES + j * JOINTS + a] = RHO[s - j][a];
+                            data.A[rs * VARIABLES + j * JOINTS + a] = SIGMA[s - j][0][a];
                         }
                     }
                 }
@@ -664,30 +673,38 @@ fn emit_condense() -> TokenStream {
             for a in 0..JOINTS {
                 self.tau_free[0][2][a] += SIGMA_PREV[a] * p.tau_prev[a];
             }
-            // Stage weights of Gamma_T, Gamma_T1, Gamma_T2 (eq. 28, 31, 32); a stage whose
-            // contact modes equal the previous stage's reuses its weights.
+            // Stage weights of Gamma_T, Gamma_T1, Gamma_T2 (eq. 28, 31, 32). G_o,k weighs the
+            // base rows and, in interaction mode, a contact's rows; rows of weight zero are
+            // skipped. M is computed at the first stage of every run of equal contact modes
+            // (start[s] is the run's first stage) and is the same over the run.
             self.c = 0.0;
+            let mut start = [0; STEPS];
             for s in 0..STEPS {
-                let reuse = s > 0 && p.modes[s] == p.modes[s - 1];
+                let new_run = s == 0 || p.modes[s] != p.modes[s - 1];
+                start[s] = if new_run { s } else { start[s - 1] };
                 let wt = [&p.w_task[s], &p.w_task_dot[s], &p.w_task_ddot[s]];
                 for o in 0..3 {
                     let mut g = [0.0; TASK_DIM];
-                    for r in 0..TASK_DIM {
-                        g[r] = if r < BASE_DOFS {
-                            COM_WEIGHT[o][r]
-                        } else if p.modes[s][(r - BASE_DOFS) / WRENCH_DIM] == ContactMode::Interaction {
-                            INTERACTION_WEIGHT[o]
-                        } else {
-                            0.0
-                        };
+                    g[..BASE_DOFS].copy_from_slice(&COM_WEIGHT[o]);
+                    for i in 0..CONTACTS {
+                        if p.modes[s][i] == ContactMode::Interaction {
+                            g[BASE_DOFS + i * WRENCH_DIM..][..WRENCH_DIM].fill(INTERACTION_WEIGHT[o]);
+                        }
                     }
-                    if reuse {
-                        self.M[s][o] = self.M[s - 1][o];
-                    } else {
+                    let mut rows = [0; TASK_DIM];
+                    let mut weighted = 0;
+                    for r in 0..TASK_DIM {
+                        if g[r] != 0.0 {
+                            rows[weighted] = r;
+                            weighted += 1;
+                        }
+                    }
+                    let rows = &rows[..weighted];
+                    if new_run {
                         for a in 0..JOINTS {
                             for b in 0..=a {
                                 let mut acc = 0.0;
-                                for r in 0..TASK_DIM {
+                                for &r in rows {
                                     acc += g[r] * self.T[r][a] * self.T[r][b];
                                 }
                                 self.M[s][o][a][b] = DT * acc;
@@ -695,21 +712,22 @@ fn emit_condense() -> TokenStream {
                             }
                         }
                     }
-                    let mut e = [0.0; TASK_DIM];
-                    for r in 0..TASK_DIM {
+                    let tau = &self.tau_free[s][o];
+                    let mut acc_v = [0.0; JOINTS];
+                    for &r in rows {
+                        let Tr = &self.T[r];
                         let mut acc = -wt[o][r];
                         for a in 0..JOINTS {
-                            acc += self.T[r][a] * self.tau_free[s][o][a];
+                            acc += Tr[a] * tau[a];
                         }
-                        e[r] = g[r] * acc;
-                        self.c += 0.5 * DT * acc * e[r];
+                        let e = g[r] * acc;
+                        self.c += 0.5 * DT * acc * e;
+                        for a in 0..JOINTS {
+                            acc_v[a] += Tr[a] * e;
+                        }
                     }
                     for a in 0..JOINTS {
-                        let mut acc = 0.0;
-                        for r in 0..TASK_DIM {
-                            acc += self.T[r][a] * e[r];
-                        }
-                        self.v[s][o][a] = DT * acc;
+                        self.v[s][o][a] = DT * acc_v[a];
                     }
                 }
                 for a in 0..JOINTS {
@@ -720,63 +738,82 @@ fn emit_condense() -> TokenStream {
             let qp::QpData { H, f, A, l, u, .. } = self.kernel.data_mut();
             // Gradient: f[(j,a)] = sum_k sigma_a(k-1-j) . v_k[a] plus R_theta_dot on theta_dot
             // (eq. 26).
-            f.fill(0.0);
-            for s in 0..STEPS {
-                for j in 0..=s {
-                    let m1 = s - j;
+            for j in 0..STEPS {
+                let mut acc = [0.0; JOINTS];
+                for s in j..STEPS {
+                    let (sg, rh, v) = (&SIGMA[s - j], &RHO[s - j], &self.v[s]);
+                    let th = &self.theta_dot_free[s];
                     for a in 0..JOINTS {
-                        let sa = &SIGMA[a][m1];
-                        let mut fa = DT * R_THETA_DOT * RHO[a][m1] * self.theta_dot_free[s][a];
-                        for o in 0..3 {
-                            fa += sa[o] * self.v[s][o][a];
-                        }
-                        f[j * JOINTS + a] += fa;
+                        acc[a] += DT * R_THETA_DOT * rh[a] * th[a]
+                            + sg[0][a] * v[0][a]
+                            + sg[1][a] * v[1][a]
+                            + sg[2][a] * v[2][a];
                     }
                 }
+                f[j * JOINTS..][..JOINTS].copy_from_slice(&acc);
             }
             // Hessian blocks H_j,i = sum_{k > j} sigma_a(k-1-j) M_k[a][b] sigma_b(k-1-i) over
             // the three task terms, plus R_theta_dot on theta_dot (eq. 26), i <= j. The
             // prediction is Toeplitz, so along a diagonal H_j,i = H_j+1,i+1 + the last stage's
             // term + one term (M_w - M_w+1) per stage w >= j after which the contact modes
-            // switch: O(N^2) blocks instead of O(N^3).
-            let Me = &self.M[STEPS - 1];
+            // switch: O(N^2) blocks instead of O(N^3). P[o][a][b] = sigma_a,o(m1) times M[o][a][b]
+            // (or a switch's difference) is shared by the blocks of a block row, Pr is the
+            // theta_dot term as a fourth (diagonal) one, and a block's row is a contiguous sum
+            // over b.
+            let Me = &self.M[start[STEPS - 1]];
             for j in (0..STEPS).rev() {
-                for i in 0..=j {
-                    let (m1, m2) = (STEPS - 1 - j, STEPS - 1 - i);
-                    for a in 0..JOINTS {
-                        let sa = &SIGMA[a][m1];
-                        let ra = RHO[a][m1];
-                        let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                let m1 = STEPS - 1 - j;
+                let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
+                let mut Pr = [[0.0; JOINTS]; JOINTS];
+                for a in 0..JOINTS {
+                    for o in 0..3 {
+                        let sa = SIGMA[m1][o][a];
                         for b in 0..JOINTS {
-                            let sb = &SIGMA[b][m2];
-                            let mut h = sa[0] * Me[0][a][b] * sb[0]
-                                + sa[1] * Me[1][a][b] * sb[1]
-                                + sa[2] * Me[2][a][b] * sb[2];
-                            if a == b {
-                                h += DT * R_THETA_DOT * ra * RHO[b][m2];
-                            }
-                            if j + 1 < STEPS {
-                                h += H[row + JOINTS * VARIABLES + JOINTS + b];
-                            }
-                            H[row + b] = h;
+                            P[o][a][b] = sa * Me[o][a][b];
                         }
                     }
-                    for w in j..STEPS - 1 {
-                        if p.modes[w + 1] == p.modes[w] {
-                            continue;
+                    Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
+                }
+                for i in 0..=j {
+                    let m2 = STEPS - 1 - i;
+                    let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
+                    for a in 0..JOINTS {
+                        let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                        let mut h = [0.0; JOINTS];
+                        for b in 0..JOINTS {
+                            h[b] = P[0][a][b] * sb[0][b]
+                                + P[1][a][b] * sb[1][b]
+                                + P[2][a][b] * sb[2][b]
+                                + Pr[a][b] * rb[b];
                         }
-                        let (Mw, Mn) = (&self.M[w], &self.M[w + 1]);
-                        let (m1, m2) = (w - j, w - i);
-                        for a in 0..JOINTS {
-                            let sa = &SIGMA[a][m1];
-                            let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                        if j + 1 < STEPS {
+                            let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
                             for b in 0..JOINTS {
-                                let sb = &SIGMA[b][m2];
-                                let mut h = 0.0;
-                                for o in 0..3 {
-                                    h += sa[o] * (Mw[o][a][b] - Mn[o][a][b]) * sb[o];
-                                }
-                                H[row + b] += h;
+                                h[b] += next[b];
+                            }
+                        }
+                        H[row..row + JOINTS].copy_from_slice(&h);
+                    }
+                }
+                for w in j..STEPS - 1 {
+                    if p.modes[w + 1] == p.modes[w] {
+                        continue;
+                    }
+                    let (Mw, Mn) = (&self.M[start[w]], &self.M[w + 1]);
+                    for o in 0..3 {
+                        for a in 0..JOINTS {
+                            let sa = SIGMA[w - j][o][a];
+                            for b in 0..JOINTS {
+                                P[o][a][b] = sa * (Mw[o][a][b] - Mn[o][a][b]);
+                            }
+                        }
+                    }
+                    for i in 0..=j {
+                        let sb = &SIGMA[w - i];
+                        for a in 0..JOINTS {
+                            let row = &mut H[(j * JOINTS + a) * VARIABLES + i * JOINTS..][..JOINTS];
+                            for b in 0..JOINTS {
+                                row[b] += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b] + P[2][a][b] * sb[2][b];
                             }
                         }
                     }
@@ -858,7 +895,7 @@ fn emit_condense() -> TokenStream {
                         }
                         for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
                             for a in 0..JOINTS {
-                                block[a] = d[a] * SIGMA[a][s - j][0];
+                                block[a] = d[a] * SIGMA[s - j][0][a];
                             }
                         }
                         l[r] = CONTACT_ROW_LO[i][q] - free;
