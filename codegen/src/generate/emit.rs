@@ -572,7 +572,8 @@ fn emit_solve() -> TokenStream {
 fn emit_condense() -> TokenStream {
     quote! {
         /// Builds the dense condensed QP 1/2 x'Hx + f'x + c, l <= Ax <= u, lb <= x <= ub in
-        /// the kernel's storage. False when a damped inverse does not exist.
+        /// the kernel's storage, H as its blocks H_j,i with i <= j: the kernel reads the lower
+        /// triangle only. False when a damped inverse does not exist.
         fn condense(&mut self) -> bool {
             let p = &self.params;
             // J_C,l: contact i's rows are J_l[i] on its own joints minus the coupling
@@ -677,7 +678,7 @@ fn emit_condense() -> TokenStream {
             // base rows and, in interaction mode, a contact's rows; rows of weight zero are
             // skipped. M is computed at the first stage of every run of equal contact modes
             // (start[s] is the run's first stage) and is the same over the run.
-            self.c = 0.0;
+            let mut c = 0.0;
             let mut start = [0; STEPS];
             for s in 0..STEPS {
                 let new_run = s == 0 || p.modes[s] != p.modes[s - 1];
@@ -721,7 +722,7 @@ fn emit_condense() -> TokenStream {
                             acc += Tr[a] * tau[a];
                         }
                         let e = g[r] * acc;
-                        self.c += 0.5 * DT * acc * e;
+                        c += 0.5 * DT * acc * e;
                         for a in 0..JOINTS {
                             acc_v[a] += Tr[a] * e;
                         }
@@ -732,7 +733,7 @@ fn emit_condense() -> TokenStream {
                 }
                 for a in 0..JOINTS {
                     let v = self.theta_dot_free[s][a];
-                    self.c += 0.5 * DT * R_THETA_DOT * v * v;
+                    c += 0.5 * DT * R_THETA_DOT * v * v;
                 }
             }
             let qp::QpData { H, f, A, l, u, .. } = self.kernel.data_mut();
@@ -832,32 +833,21 @@ fn emit_condense() -> TokenStream {
             }
             for a in 0..JOINTS {
                 f[a] -= rate * p.tau_prev[a];
-                self.c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
+                c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
             }
-            // H is symmetric: the blocks above the diagonal are the transposes of those below,
-            // copied block by block (rows of a block are contiguous).
-            for j in 0..STEPS {
-                for i in 0..=j {
-                    for a in 0..JOINTS {
-                        let (r, c) = (j * JOINTS + a, i * JOINTS);
-                        let bs = if i == j { a } else { JOINTS };
-                        for b in 0..bs {
-                            H[(c + b) * VARIABLES + r] = H[r * VARIABLES + c + b];
-                        }
-                    }
-                }
-            }
+            self.c = c;
             // Contact row coefficients c' W_C,i = d' tau_hat with d = -X_i' c (X_i: contact
             // i's rows of X), the same at every stage.
             let mut d = [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS];
             for i in 0..CONTACTS {
                 for q in 0..CONTACT_ROWS {
+                    let d = &mut d[i][q];
                     for rr in 0..WRENCH_DIM {
-                        let c = CONTACT_ROW_COEF[i][q][rr];
-                        if c != 0.0 {
+                        let coef = CONTACT_ROW_COEF[i][q][rr];
+                        if coef != 0.0 {
                             let x = &self.X[i * WRENCH_DIM + rr];
                             for a in 0..JOINTS {
-                                d[i][q][a] -= c * x[a];
+                                d[a] -= coef * x[a];
                             }
                         }
                     }
