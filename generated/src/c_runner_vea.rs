@@ -819,28 +819,34 @@ impl Solver {
         }
         let mut c = 0.0;
         let mut start = [0; STEPS];
+        let mut g = [[0.0; TASK_DIM]; 3];
+        let mut weighted = [[0; TASK_DIM]; 3];
+        let mut count = [0; 3];
         for s in 0..STEPS {
             let new_run = s == 0 || p.modes[s] != p.modes[s - 1];
             start[s] = if new_run { s } else { start[s - 1] };
             let wt = [&p.w_task[s], &p.w_task_dot[s], &p.w_task_ddot[s]];
             for o in 0..3 {
-                let mut g = [0.0; TASK_DIM];
-                g[..BASE_DOFS].copy_from_slice(&COM_WEIGHT[o]);
-                for i in 0..CONTACTS {
-                    if p.modes[s][i] == ContactMode::Interaction {
-                        g[BASE_DOFS + i * WRENCH_DIM..][..WRENCH_DIM]
-                            .fill(INTERACTION_WEIGHT[o]);
+                let g = &mut g[o];
+                if new_run {
+                    g[..BASE_DOFS].copy_from_slice(&COM_WEIGHT[o]);
+                    for i in 0..CONTACTS {
+                        let w = if p.modes[s][i] == ContactMode::Interaction {
+                            INTERACTION_WEIGHT[o]
+                        } else {
+                            0.0
+                        };
+                        g[BASE_DOFS + i * WRENCH_DIM..][..WRENCH_DIM].fill(w);
+                    }
+                    count[o] = 0;
+                    for r in 0..TASK_DIM {
+                        if g[r] != 0.0 {
+                            weighted[o][count[o]] = r;
+                            count[o] += 1;
+                        }
                     }
                 }
-                let mut rows = [0; TASK_DIM];
-                let mut weighted = 0;
-                for r in 0..TASK_DIM {
-                    if g[r] != 0.0 {
-                        rows[weighted] = r;
-                        weighted += 1;
-                    }
-                }
-                let rows = &rows[..weighted];
+                let rows = &weighted[o][..count[o]];
                 if new_run {
                     for a in 0..JOINTS {
                         for b in 0..=a {
@@ -894,25 +900,23 @@ impl Solver {
         for j in (0..STEPS).rev() {
             let m1 = STEPS - 1 - j;
             let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
-            let mut Pr = [[0.0; JOINTS]; JOINTS];
-            for a in 0..JOINTS {
-                for o in 0..3 {
+            for o in 0..3 {
+                for a in 0..JOINTS {
                     let sa = SIGMA[m1][o][a];
                     for b in 0..JOINTS {
                         P[o][a][b] = sa * Me[o][a][b];
                     }
                 }
-                Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
             }
             for i in 0..=j {
                 let m2 = STEPS - 1 - i;
-                let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
+                let sb = &SIGMA[m2];
                 for a in 0..JOINTS {
                     let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
-                            + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
+                            + P[2][a][b] * sb[2][b];
                     }
                     if j + 1 < STEPS {
                         let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
@@ -921,6 +925,7 @@ impl Solver {
                         }
                     }
                     H[row..row + JOINTS].copy_from_slice(&h);
+                    H[row + a] += DT * R_THETA_DOT * RHO[m1][a] * RHO[m2][a];
                 }
             }
             for w in j..STEPS - 1 {
