@@ -153,15 +153,8 @@ fn emit_joint_tables(spec: &Spec, tables: &[JointTables]) -> TokenStream {
     let a_d = tables.iter().map(|t| mat(&t.A_d));
     let b_d = tables.iter().map(|t| vec2(&t.B_d));
     let e_d = tables.iter().map(|t| mat(&t.E_d));
-    let steps = spec.horizon.steps;
-    // Stage-major, joint-minor: a stage's row over the joints is contiguous.
-    let sigma = (0..steps).map(|m| {
-        let orders: Vec<Vec<f64>> = (0..3)
-            .map(|o| tables.iter().map(|t| t.sigma[m][o]).collect())
-            .collect();
-        f64_array2(&orders)
-    });
-    let rho = (0..steps).map(|m| f64_array(&tables.iter().map(|t| t.rho[m]).collect::<Vec<_>>()));
+    let sigma = tables.iter().map(|t| f64_array2(&t.sigma));
+    let rho = tables.iter().map(|t| f64_array(&t.rho));
     let sigma_prev = f64_array(&tables.iter().map(|t| t.sigma_prev).collect::<Vec<_>>());
     let joints = &spec.joints;
     let names = joints.iter().map(|j| j.name.as_str());
@@ -210,12 +203,45 @@ fn emit_joint_tables(spec: &Spec, tables: &[JointTables]) -> TokenStream {
         const B_D: [[f64; 2]; JOINTS] = [#(#b_d),*];
         /// E_d of each joint: the held link state Q_k enters through it.
         const E_D: [[[f64; 2]; 2]; JOINTS] = [#(#e_d),*];
-        /// SIGMA[m][o][a] = d(tau_hat, tau_hat_dot, tau_hat_ddot)_k / d tau_j (order o) of joint
-        /// a at lag m = k - 1 - j (eq. 5 with 23, 33): the condensed prediction,
-        /// lower-triangular Toeplitz.
-        const SIGMA: [[[f64; JOINTS]; 3]; STEPS] = [#(#sigma),*];
-        /// RHO[m][a] = d theta_dot_k / d tau_j of joint a at lag m (eq. 6, 26).
-        const RHO: [[f64; JOINTS]; STEPS] = [#(#rho),*];
+        /// JOINT_SIGMA[a][m] = d(tau_hat, tau_hat_dot, tau_hat_ddot)_k / d tau_j of joint a at
+        /// lag m = k - 1 - j (eq. 5 with 23, 33): the condensed prediction, lower-triangular
+        /// Toeplitz.
+        const JOINT_SIGMA: [[[f64; 3]; STEPS]; JOINTS] = [#(#sigma),*];
+        /// JOINT_RHO[a][m] = d theta_dot_k / d tau_j at lag m (eq. 6, 26).
+        const JOINT_RHO: [[f64; STEPS]; JOINTS] = [#(#rho),*];
+        /// SIGMA[m][o][a] = JOINT_SIGMA[a][m][o], stage-major so that a stage's row over the
+        /// joints is contiguous (evaluated at compile time).
+        const SIGMA: [[[f64; JOINTS]; 3]; STEPS] = {
+            let mut t = [[[0.0; JOINTS]; 3]; STEPS];
+            let mut a = 0;
+            while a < JOINTS {
+                let mut m = 0;
+                while m < STEPS {
+                    let mut o = 0;
+                    while o < 3 {
+                        t[m][o][a] = JOINT_SIGMA[a][m][o];
+                        o += 1;
+                    }
+                    m += 1;
+                }
+                a += 1;
+            }
+            t
+        };
+        /// RHO[m][a] = JOINT_RHO[a][m], stage-major.
+        const RHO: [[f64; JOINTS]; STEPS] = {
+            let mut t = [[0.0; JOINTS]; STEPS];
+            let mut a = 0;
+            while a < JOINTS {
+                let mut m = 0;
+                while m < STEPS {
+                    t[m][a] = JOINT_RHO[a][m];
+                    m += 1;
+                }
+                a += 1;
+            }
+            t
+        };
         /// d tau_hat_ddot_1 / d tau_-1: the last applied torque enters the first rate (eq. 33).
         const SIGMA_PREV: [f64; JOINTS] = #sigma_prev;
     }
