@@ -737,23 +737,25 @@ impl Solver {
         for j in (0..STEPS).rev() {
             let m1 = STEPS - 1 - j;
             let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
-            for o in 0..3 {
-                for a in 0..JOINTS {
+            let mut Pr = [[0.0; JOINTS]; JOINTS];
+            for a in 0..JOINTS {
+                for o in 0..3 {
                     let sa = SIGMA[m1][o][a];
                     for b in 0..JOINTS {
                         P[o][a][b] = sa * Me[o][a][b];
                     }
                 }
+                Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
             }
             for i in 0..=j {
                 let m2 = STEPS - 1 - i;
-                let sb = &SIGMA[m2];
+                let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
                 for a in 0..JOINTS {
                     let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
-                            + P[2][a][b] * sb[2][b];
+                            + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
                     if j + 1 < STEPS {
                         let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
@@ -762,7 +764,6 @@ impl Solver {
                         }
                     }
                     H[row..row + JOINTS].copy_from_slice(&h);
-                    H[row + a] += DT * R_THETA_DOT * RHO[m1][a] * RHO[m2][a];
                 }
             }
             for w in j..STEPS - 1 {
