@@ -158,9 +158,10 @@ const E_D: [[[f64; 2]; 2]; JOINTS] = [
     [[0.014778271134226455, 0.0], [2.948352708722812, -0.0]],
     [[0.014778271134226455, 0.0], [2.948352708722812, -0.0]],
 ];
-/// SIGMA[a][m] = d(tau_hat, tau_hat_dot, tau_hat_ddot)_k / d tau_j of joint a at lag
-/// m = k - 1 - j (eq. 5 with 23, 33): the condensed prediction, lower-triangular Toeplitz.
-const SIGMA: [[[f64; 3]; STEPS]; JOINTS] = [
+/// JOINT_SIGMA[a][m] = d(tau_hat, tau_hat_dot, tau_hat_ddot)_k / d tau_j of joint a at
+/// lag m = k - 1 - j (eq. 5 with 23, 33): the condensed prediction, lower-triangular
+/// Toeplitz.
+const JOINT_SIGMA: [[[f64; 3]; STEPS]; JOINTS] = [
     [
         [0.01477827113422668, 2.9483527087228114, 291.91754929356244],
         [0.043898018807246614, 2.8612095972651366, -13.006820387332331],
@@ -234,8 +235,8 @@ const SIGMA: [[[f64; 3]; STEPS]; JOINTS] = [
         [0.17156307749097455, -0.1906345818219319, -50.83350444177024],
     ],
 ];
-/// RHO[a][m] = d theta_dot_k / d tau_j at lag m (eq. 6, 26).
-const RHO: [[f64; STEPS]; JOINTS] = [
+/// JOINT_RHO[a][m] = d theta_dot_k / d tau_j at lag m (eq. 6, 26).
+const JOINT_RHO: [[f64; STEPS]; JOINTS] = [
     [
         0.006142401476505857,
         0.005960853327635701,
@@ -309,6 +310,39 @@ const RHO: [[f64; STEPS]; JOINTS] = [
         -0.0003971553787956915,
     ],
 ];
+/// SIGMA[m][o][a] = JOINT_SIGMA[a][m][o], stage-major so that a stage's row over the
+/// joints is contiguous (evaluated at compile time).
+const SIGMA: [[[f64; JOINTS]; 3]; STEPS] = {
+    let mut t = [[[0.0; JOINTS]; 3]; STEPS];
+    let mut a = 0;
+    while a < JOINTS {
+        let mut m = 0;
+        while m < STEPS {
+            let mut o = 0;
+            while o < 3 {
+                t[m][o][a] = JOINT_SIGMA[a][m][o];
+                o += 1;
+            }
+            m += 1;
+        }
+        a += 1;
+    }
+    t
+};
+/// RHO[m][a] = JOINT_RHO[a][m], stage-major.
+const RHO: [[f64; JOINTS]; STEPS] = {
+    let mut t = [[0.0; JOINTS]; STEPS];
+    let mut a = 0;
+    while a < JOINTS {
+        let mut m = 0;
+        while m < STEPS {
+            t[m][a] = JOINT_RHO[a][m];
+            m += 1;
+        }
+        a += 1;
+    }
+    t
+};
 /// d tau_hat_ddot_1 / d tau_-1: the last applied torque enters the first rate (eq. 33).
 const SIGMA_PREV: [f64; JOINTS] = [-0.0, -0.0, -0.0, -0.0, -0.0, -0.0];
 /// Contact names, in the order of every contact-indexed array.
@@ -437,7 +471,8 @@ pub struct Solver {
     tau_free: [[[f64; JOINTS]; 3]; STEPS],
     /// Free theta_dot at stages 1..N.
     theta_dot_free: [[f64; JOINTS]; STEPS],
-    /// dt T' G_o,k T: stage weights of the three task terms.
+    /// dt T' G_o,k T: stage weights of the three task terms, written at the first stage
+    /// of every run of equal contact modes (the other stages of a run share it).
     M: [[[[f64; JOINTS]; JOINTS]; 3]; STEPS],
     /// dt T' G_o,k (T tau_free - W_o,k).
     v: [[[f64; JOINTS]; 3]; STEPS],
@@ -469,10 +504,12 @@ impl Solver {
             }
             let base = s * ROWS_PER_STAGE;
             for a in 0..JOINTS {
+                data.lb[s * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
+                data.ub[s * JOINTS + a] = MOTOR_TORQUE_MAX[a];
                 let (rv, rs) = (base + a, base + JOINTS + a);
                 for j in 0..=s {
-                    data.A[rv * VARIABLES + j * JOINTS + a] = RHO[a][s - j];
-                    data.A[rs * VARIABLES + j * JOINTS + a] = SIGMA[a][s - j][0];
+                    data.A[rv * VARIABLES + j * JOINTS + a] = RHO[s - j][a];
+                    data.A[rs * VARIABLES + j * JOINTS + a] = SIGMA[s - j][0][a];
                 }
             }
         }
@@ -500,7 +537,8 @@ impl Solver {
         &self.kernel
     }
     /// Builds the dense condensed QP 1/2 x'Hx + f'x + c, l <= Ax <= u, lb <= x <= ub in
-    /// the kernel's storage. False when a damped inverse does not exist.
+    /// the kernel's storage, H as its blocks H_j,i with i <= j: the kernel reads the lower
+    /// triangle only. False when a damped inverse does not exist.
     fn condense(&mut self) -> bool {
         let p = &self.params;
         let mut Jc = [[0.0; JOINTS]; CONTACT_WRENCHES];
@@ -597,30 +635,41 @@ impl Solver {
         for a in 0..JOINTS {
             self.tau_free[0][2][a] += SIGMA_PREV[a] * p.tau_prev[a];
         }
-        self.c = 0.0;
+        let mut c = 0.0;
+        let mut start = [0; STEPS];
+        let mut g = [[0.0; TASK_DIM]; 3];
+        let mut weighted = [[0; TASK_DIM]; 3];
+        let mut count = [0; 3];
         for s in 0..STEPS {
-            let reuse = s > 0 && p.modes[s] == p.modes[s - 1];
+            let new_run = s == 0 || p.modes[s] != p.modes[s - 1];
+            start[s] = if new_run { s } else { start[s - 1] };
             let wt = [&p.w_task[s], &p.w_task_dot[s], &p.w_task_ddot[s]];
             for o in 0..3 {
-                let mut g = [0.0; TASK_DIM];
-                for r in 0..TASK_DIM {
-                    g[r] = if r < BASE_DOFS {
-                        COM_WEIGHT[o][r]
-                    } else if p.modes[s][(r - BASE_DOFS) / WRENCH_DIM]
-                        == ContactMode::Interaction
-                    {
-                        INTERACTION_WEIGHT[o]
-                    } else {
-                        0.0
-                    };
+                let g = &mut g[o];
+                if new_run {
+                    g[..BASE_DOFS].copy_from_slice(&COM_WEIGHT[o]);
+                    for i in 0..CONTACTS {
+                        let w = if p.modes[s][i] == ContactMode::Interaction {
+                            INTERACTION_WEIGHT[o]
+                        } else {
+                            0.0
+                        };
+                        g[BASE_DOFS + i * WRENCH_DIM..][..WRENCH_DIM].fill(w);
+                    }
+                    count[o] = 0;
+                    for r in 0..TASK_DIM {
+                        if g[r] != 0.0 {
+                            weighted[o][count[o]] = r;
+                            count[o] += 1;
+                        }
+                    }
                 }
-                if reuse {
-                    self.M[s][o] = self.M[s - 1][o];
-                } else {
+                let rows = &weighted[o][..count[o]];
+                if new_run {
                     for a in 0..JOINTS {
                         for b in 0..=a {
                             let mut acc = 0.0;
-                            for r in 0..TASK_DIM {
+                            for &r in rows {
                                 acc += g[r] * self.T[r][a] * self.T[r][b];
                             }
                             self.M[s][o][a][b] = DT * acc;
@@ -628,81 +677,98 @@ impl Solver {
                         }
                     }
                 }
-                let mut e = [0.0; TASK_DIM];
-                for r in 0..TASK_DIM {
+                let tau = &self.tau_free[s][o];
+                let mut acc_v = [0.0; JOINTS];
+                for &r in rows {
+                    let Tr = &self.T[r];
                     let mut acc = -wt[o][r];
                     for a in 0..JOINTS {
-                        acc += self.T[r][a] * self.tau_free[s][o][a];
+                        acc += Tr[a] * tau[a];
                     }
-                    e[r] = g[r] * acc;
-                    self.c += 0.5 * DT * acc * e[r];
+                    let e = g[r] * acc;
+                    c += 0.5 * DT * acc * e;
+                    for a in 0..JOINTS {
+                        acc_v[a] += Tr[a] * e;
+                    }
                 }
                 for a in 0..JOINTS {
-                    let mut acc = 0.0;
-                    for r in 0..TASK_DIM {
-                        acc += self.T[r][a] * e[r];
-                    }
-                    self.v[s][o][a] = DT * acc;
+                    self.v[s][o][a] = DT * acc_v[a];
                 }
             }
             for a in 0..JOINTS {
                 let v = self.theta_dot_free[s][a];
-                self.c += 0.5 * DT * R_THETA_DOT * v * v;
+                c += 0.5 * DT * R_THETA_DOT * v * v;
             }
         }
-        let qp::QpData { H, f, lb, ub, A, l, u, .. } = self.kernel.data_mut();
-        f.fill(0.0);
-        for s in 0..STEPS {
-            for j in 0..=s {
-                let m1 = s - j;
+        let qp::QpData { H, f, A, l, u, .. } = self.kernel.data_mut();
+        for j in 0..STEPS {
+            let mut acc = [0.0; JOINTS];
+            for s in j..STEPS {
+                let (sg, rh, v) = (&SIGMA[s - j], &RHO[s - j], &self.v[s]);
+                let th = &self.theta_dot_free[s];
                 for a in 0..JOINTS {
-                    let sa = &SIGMA[a][m1];
-                    let mut fa = DT * R_THETA_DOT * RHO[a][m1]
-                        * self.theta_dot_free[s][a];
-                    for o in 0..3 {
-                        fa += sa[o] * self.v[s][o][a];
-                    }
-                    f[j * JOINTS + a] += fa;
+                    acc[a]
+                        += DT * R_THETA_DOT * rh[a] * th[a] + sg[0][a] * v[0][a]
+                            + sg[1][a] * v[1][a] + sg[2][a] * v[2][a];
                 }
             }
+            f[j * JOINTS..][..JOINTS].copy_from_slice(&acc);
         }
-        let Me = &self.M[STEPS - 1];
+        let Me = &self.M[start[STEPS - 1]];
         for j in (0..STEPS).rev() {
-            for i in 0..=j {
-                let (m1, m2) = (STEPS - 1 - j, STEPS - 1 - i);
-                for a in 0..JOINTS {
-                    let sa = &SIGMA[a][m1];
-                    let ra = RHO[a][m1];
-                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+            let m1 = STEPS - 1 - j;
+            let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
+            let mut Pr = [[0.0; JOINTS]; JOINTS];
+            for a in 0..JOINTS {
+                for o in 0..3 {
+                    let sa = SIGMA[m1][o][a];
                     for b in 0..JOINTS {
-                        let sb = &SIGMA[b][m2];
-                        let mut h = sa[0] * Me[0][a][b] * sb[0]
-                            + sa[1] * Me[1][a][b] * sb[1] + sa[2] * Me[2][a][b] * sb[2];
-                        if a == b {
-                            h += DT * R_THETA_DOT * ra * RHO[b][m2];
-                        }
-                        if j + 1 < STEPS {
-                            h += H[row + JOINTS * VARIABLES + JOINTS + b];
-                        }
-                        H[row + b] = h;
+                        P[o][a][b] = sa * Me[o][a][b];
                     }
                 }
-                for w in j..STEPS - 1 {
-                    if p.modes[w + 1] == p.modes[w] {
-                        continue;
+                Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
+            }
+            for i in 0..=j {
+                let m2 = STEPS - 1 - i;
+                let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
+                for a in 0..JOINTS {
+                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                    let mut h = [0.0; JOINTS];
+                    for b in 0..JOINTS {
+                        h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
+                            + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
-                    let (Mw, Mn) = (&self.M[w], &self.M[w + 1]);
-                    let (m1, m2) = (w - j, w - i);
-                    for a in 0..JOINTS {
-                        let sa = &SIGMA[a][m1];
-                        let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                    if j + 1 < STEPS {
+                        let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
-                            let sb = &SIGMA[b][m2];
-                            let mut h = 0.0;
-                            for o in 0..3 {
-                                h += sa[o] * (Mw[o][a][b] - Mn[o][a][b]) * sb[o];
-                            }
-                            H[row + b] += h;
+                            h[b] += next[b];
+                        }
+                    }
+                    H[row..row + JOINTS].copy_from_slice(&h);
+                }
+            }
+            for w in j..STEPS - 1 {
+                if p.modes[w + 1] == p.modes[w] {
+                    continue;
+                }
+                let (Mw, Mn) = (&self.M[start[w]], &self.M[w + 1]);
+                for o in 0..3 {
+                    for a in 0..JOINTS {
+                        let sa = SIGMA[w - j][o][a];
+                        for b in 0..JOINTS {
+                            P[o][a][b] = sa * (Mw[o][a][b] - Mn[o][a][b]);
+                        }
+                    }
+                }
+                for i in 0..=j {
+                    let sb = &SIGMA[w - i];
+                    for a in 0..JOINTS {
+                        let row = &mut H[(j * JOINTS + a) * VARIABLES
+                            + i * JOINTS..][..JOINTS];
+                        for b in 0..JOINTS {
+                            row[b]
+                                += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
+                                    + P[2][a][b] * sb[2][b];
                         }
                     }
                 }
@@ -721,60 +787,59 @@ impl Solver {
         }
         for a in 0..JOINTS {
             f[a] -= rate * p.tau_prev[a];
-            self.c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
+            c += 0.5 * rate * p.tau_prev[a] * p.tau_prev[a];
         }
-        for r in 0..PLAN {
-            for c in r + 1..PLAN {
-                H[r * VARIABLES + c] = H[c * VARIABLES + r];
-            }
-        }
-        for j in 0..STEPS {
-            for a in 0..JOINTS {
-                lb[j * JOINTS + a] = -MOTOR_TORQUE_MAX[a];
-                ub[j * JOINTS + a] = MOTOR_TORQUE_MAX[a];
+        self.c = c;
+        let mut d = [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS];
+        for i in 0..CONTACTS {
+            for q in 0..CONTACT_ROWS {
+                let d = &mut d[i][q];
+                for rr in 0..WRENCH_DIM {
+                    let coef = CONTACT_ROW_COEF[i][q][rr];
+                    if coef != 0.0 {
+                        let x = &self.X[i * WRENCH_DIM + rr];
+                        for a in 0..JOINTS {
+                            d[a] -= coef * x[a];
+                        }
+                    }
+                }
             }
         }
         for s in 0..STEPS {
             let base = s * ROWS_PER_STAGE;
+            let tau = &self.tau_free[s][0];
             for a in 0..JOINTS {
                 let rv = base + a;
                 let rs = base + JOINTS + a;
                 let v = self.theta_dot_free[s][a];
                 l[rv] = -MOTOR_VELOCITY_MAX[a] - v;
                 u[rv] = MOTOR_VELOCITY_MAX[a] - v;
-                let t = self.tau_free[s][0][a];
-                l[rs] = -SPRING_TORQUE_MAX[a] - t;
-                u[rs] = SPRING_TORQUE_MAX[a] - t;
+                l[rs] = -SPRING_TORQUE_MAX[a] - tau[a];
+                u[rs] = SPRING_TORQUE_MAX[a] - tau[a];
             }
             for i in 0..CONTACTS {
                 let active = p.modes[s][i] == ContactMode::Balancing;
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
-                    let mut d = [0.0; JOINTS];
-                    let mut free = 0.0;
-                    for a in 0..JOINTS {
-                        let mut acc = 0.0;
-                        for rr in 0..WRENCH_DIM {
-                            acc
-                                -= CONTACT_ROW_COEF[i][q][rr]
-                                    * self.X[i * WRENCH_DIM + rr][a];
-                        }
-                        d[a] = if active { acc } else { 0.0 };
-                        free += d[a] * self.tau_free[s][0][a];
-                    }
                     let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
-                    for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
-                        for a in 0..JOINTS {
-                            block[a] = d[a] * SIGMA[a][s - j][0];
-                        }
-                    }
-                    if active {
-                        l[r] = CONTACT_ROW_LO[i][q] - free;
-                        u[r] = CONTACT_ROW_HI[i][q] - free;
-                    } else {
+                    if !active {
+                        row.fill(0.0);
                         l[r] = f64::NEG_INFINITY;
                         u[r] = f64::INFINITY;
+                        continue;
                     }
+                    let d = &d[i][q];
+                    let mut free = 0.0;
+                    for a in 0..JOINTS {
+                        free += d[a] * tau[a];
+                    }
+                    for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
+                        for a in 0..JOINTS {
+                            block[a] = d[a] * SIGMA[s - j][0][a];
+                        }
+                    }
+                    l[r] = CONTACT_ROW_LO[i][q] - free;
+                    u[r] = CONTACT_ROW_HI[i][q] - free;
                 }
             }
         }
