@@ -32,6 +32,13 @@
 //! [`Status::CapacityExceeded`]. A soft row's normal is never dependent on the others, so
 //! soft rows never make a problem infeasible.
 //!
+//! A warm start folds its soft inequality members into the Hessian instead: row i held at
+//! its side b with its free slack adds `rho_i/2 (a_i'x - b)^2` to the objective, so the solve
+//! runs on `H + sum rho_i a_i a_i'` with neither slack coordinates nor factor updates for
+//! them. It is accepted if every folded row's multiplier `-rho_i (a_i'x - b)` (times the
+//! side's sign) ends with the right sign; else the solve is repeated without the wrong ones
+//! (twice at most), then with slack coordinates for all.
+//!
 //! # Multipliers (sign convention)
 //!
 //! With row multipliers `y` and bound multipliers `z` the KKT conditions are

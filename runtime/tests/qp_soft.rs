@@ -459,8 +459,9 @@ fn warm_starts_with_soft_rows_match_cold() {
     );
 }
 
-/// A warm start brings in the previous soft rows, which leave at once (negative
-/// multipliers); the new violated soft rows then reuse their released coordinates.
+/// A warm start brings in the previous soft rows, whose multipliers are wrong for the new
+/// data (folded, then left out of the next folded solve); the new violated soft rows fit in
+/// the capacity n + 2.
 #[test]
 fn released_slack_coordinates_are_reused() {
     let mut qp = QpSolver::new(VecStorage::with_capacity(2, 4, 4), Settings::default()).unwrap();
@@ -492,5 +493,83 @@ fn released_slack_coordinates_are_reused() {
     let y = qp.row_duals();
     assert!((y[2] - 2.0 * s[2]).abs() < 1e-12 && (y[3] - 4.0 * s[3]).abs() < 1e-12);
     assert!(y[0] == 0.0 && y[1] == 0.0);
-    assert_eq!(qp.working_dimension(), 4);
+    assert!(qp.working_dimension() <= 4);
+}
+
+/// A warm start folds its soft inequality members into the Hessian (no slack coordinates:
+/// the working dimension stays n plus the soft equalities) and reports the same x, slacks, duals and objective as a cold solve,
+/// with the augmented KKT conditions met.
+#[test]
+fn folded_soft_warm_members_match_cold() {
+    let mut rng = rng(29);
+    const N: usize = 12;
+    const M: usize = 20;
+    let (mut folded, mut soft_members) = (0, 0);
+    for tick in 0..25 {
+        let mut sp = random_soft(&mut rng, N, M - 4, 4);
+        sp.p.lb.fill(-1e20);
+        sp.p.ub.fill(1e20);
+        let mut qp = sp.native(2 * N + M);
+        assert_eq!(qp.solve(), Status::Solved, "tick {tick}");
+        // Soft equality rows keep their coordinates; the other soft members are folded.
+        let soft_eq = (0..sp.p.m)
+            .filter(|&i| sp.rho[i].is_finite() && sp.p.l[i] == sp.p.u[i])
+            .count();
+        let soft_in = qp
+            .working_set()
+            .filter(|a| matches!(a.constraint, mpc_runtime::qp::Constraint::Row(i) if sp.rho[i].is_finite()))
+            .count()
+            - soft_eq;
+        soft_members += soft_in;
+        // The next tick: f moves a little, the working set stays.
+        let df: Vec<f64> = (0..N).map(|_| uniform(&mut rng, -1e-4, 1e-4)).collect();
+        for (f, d) in qp.data_mut().f.iter_mut().zip(&df) {
+            *f += d;
+        }
+        assert_eq!(qp.solve_warm(), Status::Solved, "tick {tick}");
+        if soft_in > 0 && qp.working_dimension() == N + soft_eq {
+            folded += 1;
+        }
+        let mut cold = sp.native(2 * N + M);
+        for (f, d) in cold.data_mut().f.iter_mut().zip(&df) {
+            *f += d;
+        }
+        assert_eq!(cold.solve(), Status::Solved, "tick {tick}");
+        for (a, b) in qp.x().iter().zip(cold.x()) {
+            assert!(close(*a, *b, 1e-8), "tick {tick}: x warm {a} cold {b}");
+        }
+        for (a, b) in qp.slacks().iter().zip(cold.slacks()) {
+            assert!(close(*a, *b, 1e-8), "tick {tick}: slack warm {a} cold {b}");
+        }
+        for (a, b) in qp.row_duals().iter().zip(cold.row_duals()) {
+            assert!(close(*a, *b, 1e-7), "tick {tick}: dual warm {a} cold {b}");
+        }
+        assert!(
+            close(qp.objective(), cold.objective(), 1e-10),
+            "tick {tick}"
+        );
+        let mut ex = sp.explicit();
+        for (f, d) in ex.f.iter_mut().zip(&df) {
+            *f += d;
+        }
+        let soft = sp.soft_rows();
+        let mut xa = qp.x().to_vec();
+        xa.extend(soft.iter().map(|&i| qp.slacks()[i]));
+        let mut z = qp.bound_duals().to_vec();
+        z.resize(ex.n, 0.0);
+        let kkt = kkt_residual(&ex, &xa, qp.row_duals(), &z);
+        assert!(kkt < 1e-9, "tick {tick}: augmented KKT residual {kkt:e}");
+        for &i in &soft {
+            let (y, s) = (qp.row_duals()[i], qp.slacks()[i]);
+            assert!(
+                (y - sp.rho[i] * s).abs() <= 1e-12 * (1.0 + y.abs()),
+                "tick {tick}"
+            );
+        }
+    }
+    assert!(soft_members > 20, "soft rows rarely active: {soft_members}");
+    assert!(
+        folded > 10,
+        "the warm start folded its soft members only {folded} times"
+    );
 }

@@ -22,6 +22,14 @@ const NONE: usize = usize::MAX;
 /// start before the solve restarts cold.
 const WARM_BUDGET: usize = 10;
 
+/// A soft row is only folded into the Hessian while rho_i |a_i|^2 stays below this multiple of
+/// the largest diagonal entry of H (a larger penalty would spoil the conditioning of Hf).
+const FOLD_LIMIT: f64 = 1e8;
+
+/// Folded solves from a corrected warm list before the warm start falls back to slack
+/// coordinates for every soft member.
+const REFOLDS: usize = 2;
+
 /// The dense QP solver over a storage `S` (see the module docs of [`super`]).
 #[derive(Debug)]
 pub struct QpSolver<S: Storage> {
@@ -56,7 +64,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 36] = [
+            let checks: [(&'static str, usize, usize); 38] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -69,6 +77,8 @@ impl<S: Storage> QpSolver<S> {
                 ("Jt", w.Jt.len(), cap * cap),
                 ("R", w.R.len(), cap * cap),
                 ("Li", w.Li.len(), n * n),
+                ("Hf", w.Hf.len(), n * n),
+                ("fold", w.fold.len(), m),
                 ("x", w.x.len(), cap),
                 ("d", w.d.len(), cap),
                 ("z", w.z.len(), cap),
@@ -318,7 +328,8 @@ impl<S: Storage> QpSolver<S> {
     /// have negative multipliers are dropped first. A set that loses more than half its
     /// usable members that way, or whose repair takes more than 1.5 times the last cold
     /// start's iterations plus 10, is abandoned for a cold start ([`Self::warm_restarted`];
-    /// the iterations of both phases count).
+    /// the iterations of both phases count). Soft members are first folded into the Hessian
+    /// (module docs of [`super`]).
     pub fn solve_warm(&mut self) -> Status {
         self.run(true)
     }
@@ -338,6 +349,7 @@ impl<S: Storage> QpSolver<S> {
             cold_est: self.cold_iterations,
             equalities: 0,
             usable: 0,
+            nfold: 0,
             restarted: false,
             path: 0.0,
             hpath: 0.0,
@@ -387,6 +399,8 @@ struct Kernel<'a> {
     equalities: usize,
     /// Warm members with a usable side and normal.
     usable: usize,
+    /// Soft warm members folded into the Hessian (`fold[..nfold]`, see [`Kernel::fold_warm`]).
+    nfold: usize,
     /// The warm start was abandoned for a cold one.
     restarted: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
@@ -673,43 +687,30 @@ impl Kernel<'_> {
                 return st;
             }
         };
-        if let Err(st) = self.start(q_warm) {
-            return st;
-        }
-        if let Some(a) = zero_row {
-            self.finish_duals();
-            return Status::PrimalInfeasible { blocking: a };
-        }
-        // A warm set far from the solution can cost more working-set changes than a cold
-        // start (each wrong member is dropped again, degenerate repairs can stall). If fewer
-        // than half of its usable members survive the multiplier check, or the repair takes
-        // more changes than 1.5 times a cold start's estimate ([`QpSolver::cold_iterations`]
-        // of the last cold run, else 2 (n + members)) plus 10, the solve restarts cold.
-        let mut status = if q_warm > 0 {
-            let kept = self.q - self.equalities;
-            let mut st = Status::MaxIterations;
-            if 2 * kept >= self.usable {
-                let est = self.cold_est.unwrap_or(2 * (n + self.q));
-                self.limit = self.s.max_iter.min(est + est / 2 + WARM_BUDGET);
-                st = self.iterate();
-                self.limit = self.s.max_iter;
+        // First with the soft warm members folded into the Hessian. If the solve ends with
+        // some of their multipliers of the wrong sign, again from its working set without
+        // those (a few times), else with every member a constraint.
+        let mut fold = q_warm > 0 && zero_row.is_none();
+        let (mut q_warm, mut refolds) = (q_warm, 0);
+        let mut status = loop {
+            let st = match self.phases(q_warm, fold, zero_row) {
+                Ok(st) => st,
+                Err(st) if self.nfold == 0 => return st,
+                Err(_) => Status::NumericalError,
+            };
+            if self.nfold == 0 {
+                break st;
             }
-            if st == Status::MaxIterations && self.iter < self.s.max_iter {
-                self.restarted = true;
-                if let Err(st) = self.start(0) {
-                    return st;
-                }
-                let before = self.iter;
-                let st = self.iterate();
-                self.cold_est = Some(self.iter - before);
-                st
+            let solved = st == Status::Solved;
+            if solved && self.keep_folded() {
+                break st;
+            }
+            if solved && refolds < REFOLDS && self.q + self.nfold <= self.cap {
+                refolds += 1;
+                q_warm = self.refold_list();
             } else {
-                st
+                fold = false;
             }
-        } else {
-            let st = self.iterate();
-            self.cold_est = Some(self.iter);
-            st
         };
         while self.prox > 0.0 && status == Status::Solved {
             // Proximal point: stop when x no longer moves, else recentre at x.
@@ -748,10 +749,57 @@ impl Kernel<'_> {
         status
     }
 
+    /// Factorization, starting working set and the iteration (a warm phase with its budget,
+    /// then cold if it fails). Err: a status that ends the solve before iterating.
+    fn phases(
+        &mut self,
+        q_warm: usize,
+        fold: bool,
+        zero_row: Option<Active>,
+    ) -> Result<Status, Status> {
+        let n = self.n;
+        self.start(q_warm, fold)?;
+        if let Some(a) = zero_row {
+            self.finish_duals();
+            return Err(Status::PrimalInfeasible { blocking: a });
+        }
+        // A warm set far from the solution can cost more working-set changes than a cold
+        // start (each wrong member is dropped again, degenerate repairs can stall). If fewer
+        // than half of its usable members survive the multiplier check, or the repair takes
+        // more changes than 1.5 times a cold start's estimate ([`QpSolver::cold_iterations`]
+        // of the last cold run, else 2 (n + members)) plus 10, the solve restarts cold.
+        let status = if q_warm > 0 {
+            let kept = self.q - self.equalities + self.nfold;
+            let mut st = Status::MaxIterations;
+            if 2 * kept >= self.usable {
+                let est = self.cold_est.unwrap_or(2 * (n + self.q));
+                self.limit = self.s.max_iter.min(est + est / 2 + WARM_BUDGET);
+                st = self.iterate();
+                self.limit = self.s.max_iter;
+            }
+            if st == Status::MaxIterations && self.iter < self.s.max_iter {
+                self.restarted = true;
+                self.start(0, false)?;
+                let before = self.iter;
+                let st = self.iterate();
+                self.cold_est = Some(self.iter - before);
+                st
+            } else {
+                st
+            }
+        } else {
+            let st = self.iterate();
+            self.cold_est = Some(self.iter);
+            st
+        };
+        Ok(status)
+    }
+
     /// Factorizes H and builds the starting working set (equalities, then the usable
     /// members of warm_id[..q_warm]), with x and multipliers of that set and negative
-    /// multipliers dropped.
-    fn start(&mut self, q_warm: usize) -> Result<(), Status> {
+    /// multipliers dropped. With `fold`, the soft warm members are folded into the Hessian
+    /// instead ([`Self::fold_warm`]) unless the folded Hessian does not factorize.
+    fn start(&mut self, q_warm: usize, fold: bool) -> Result<(), Status> {
         let (n, m) = (self.n, self.m);
         self.q = 0;
         self.nw = n;
@@ -763,9 +811,24 @@ impl Kernel<'_> {
         self.w.hbound.fill(f64::NAN);
         self.w.hrow.fill(f64::NAN);
         self.prox = 0.0;
+        self.nfold = 0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
-        let mut factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
-        if factor == Factor::Singular && self.s.prox > 0.0 {
+        let mut factor = Factor::Singular;
+        if fold && self.fold_warm(q_warm) {
+            factor = cholesky_inverse(self.w.Hf, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
+            if factor != Factor::Ok {
+                // H alone then decides convexity and the proximal fallback.
+                for k in 0..self.nfold {
+                    let i = self.w.fold[k];
+                    self.set_state(n + i, 0);
+                }
+                self.nfold = 0;
+            }
+        }
+        if self.nfold == 0 {
+            factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
+        }
+        if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
             self.prox = self.s.prox;
             self.w.xprev.fill(0.0);
             self.w.feff.copy_from_slice(self.f);
@@ -798,7 +861,7 @@ impl Kernel<'_> {
             }
         }
         self.equalities = self.q;
-        self.usable = 0;
+        self.usable = self.nfold;
         for k in 0..q_warm {
             let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
             if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
@@ -818,6 +881,99 @@ impl Kernel<'_> {
             self.equality_solve();
         }
         Ok(())
+    }
+
+    /// Folds the usable soft members of the warm list into the Hessian: a soft row held at
+    /// its side b with its free slack s = a'x - b adds rho/2 (a'x - b)^2 to the objective,
+    /// so Hf = H + sum rho a a' and feff = f - sum rho b a. The folded rows need neither a
+    /// slack coordinate nor a factor update; their multipliers u = -rho s (a'x - b) are
+    /// checked when the solve ends ([`Self::keep_folded`]). Returns whether any was folded.
+    fn fold_warm(&mut self, q_warm: usize) -> bool {
+        let (n, m) = (self.n, self.m);
+        let hmax = (0..n).fold(0.0f64, |a, i| a.max(self.H[i * n + i]));
+        for k in 0..q_warm {
+            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
+            if c < n || c >= n + m {
+                continue;
+            }
+            let i = c - n;
+            if !self.soft(i) || self.w.rstate[i] != 0 || self.is_equality(c) {
+                continue;
+            }
+            let side: i8 = if side > 0 { 1 } else { -1 };
+            let b = if side > 0 { self.l[i] } else { self.u[i] };
+            // rnorm of a soft row includes the slack's 1.
+            let ss = self.w.rnorm[i] * self.w.rnorm[i] - 1.0;
+            let rho = self.rho[i];
+            let conditioned = rho * ss <= FOLD_LIMIT * hmax;
+            if !finite(b) || ss <= 0.0 || !conditioned {
+                continue;
+            }
+            if self.nfold == 0 {
+                for r in 0..n {
+                    let span = r * n..r * n + r + 1;
+                    self.w.Hf[span.clone()].copy_from_slice(&self.H[span]);
+                }
+                self.w.feff.copy_from_slice(self.f);
+            }
+            let a = &self.A[i * n..i * n + self.row_len[i].min(n)];
+            for (j, &aj) in a.iter().enumerate() {
+                if aj != 0.0 {
+                    axpy(rho * aj, &a[..=j], &mut self.w.Hf[j * n..j * n + j + 1]);
+                }
+            }
+            axpy(-rho * b, a, &mut self.w.feff[..a.len()]);
+            self.set_state(c, side);
+            self.w.fold[self.nfold] = i;
+            self.nfold += 1;
+        }
+        self.nfold > 0
+    }
+
+    /// Accepts a solve with folded rows: each folded row's multiplier u = -rho (slack of its
+    /// side) must be >= -tol (as in the final check of [`Self::iterate`]); the folded rows
+    /// then join the working set after the factored members (for the duals and the next warm
+    /// start). False if a sign is wrong (the multipliers stay in uact[q..q + nfold] for
+    /// [`Self::refold_list`]) or the members exceed the capacity.
+    fn keep_folded(&mut self) -> bool {
+        let (n, q, nf) = (self.n, self.q, self.nfold);
+        if q + nf > self.cap {
+            return false;
+        }
+        let mut umax = self.max_multiplier();
+        for k in 0..nf {
+            let i = self.w.fold[k];
+            let side = self.w.rstate[i];
+            let u = -self.rho[i] * self.slack(n + i, side);
+            self.w.uact[q + k] = u;
+            self.w.act_id[q + k] = n + i;
+            self.w.act_side[q + k] = side;
+            umax = umax.max(u.abs());
+        }
+        let tol = self.s.dual_tol * umax.max(1.0);
+        if self.w.uact[q..q + nf]
+            .iter()
+            .any(|&u| u < -tol || u.is_nan())
+        {
+            return false;
+        }
+        self.q = q + nf;
+        true
+    }
+
+    /// The next warm list after a folded solve that [`Self::keep_folded`] rejected: its
+    /// factored working set and the folded rows whose multipliers have the right sign.
+    fn refold_list(&mut self) -> usize {
+        let (q, nf) = (self.q, self.nfold);
+        let mut k = 0;
+        for j in 0..q + nf {
+            if j < q || self.w.uact[j] >= 0.0 {
+                self.w.warm_id[k] = self.w.act_id[j];
+                self.w.warm_side[k] = self.w.act_side[j];
+                k += 1;
+            }
+        }
+        k
     }
 
     /// The main loop: add the most violated constraint until none is violated.
@@ -1219,7 +1375,11 @@ impl Kernel<'_> {
     /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f) (slacks have no linear term).
     fn equality_solve(&mut self) {
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
-        let f: &[f64] = if self.prox > 0.0 { self.w.feff } else { self.f };
+        let f: &[f64] = if self.prox > 0.0 || self.nfold > 0 {
+            self.w.feff
+        } else {
+            self.f
+        };
         // d[..q] = R^-T b (forward substitution), d[q..] = -J2' f.
         for k in 0..q {
             let b = self.rhs(self.w.act_id[k], self.w.act_side[k]);
@@ -1255,10 +1415,11 @@ impl Kernel<'_> {
             *zj = xj - *zj;
         }
         let z = &*self.w.z;
+        let H: &[f64] = if self.nfold > 0 { self.w.Hf } else { self.H };
         let mut hj = 0.0;
         for i in 0..n {
-            let row = &self.H[i * n..i * n + i];
-            hj += z[i] * (2.0 * dot(row, &z[..i]) + (self.H[i * n + i] + prox) * z[i]);
+            let row = &H[i * n..i * n + i];
+            hj += z[i] * (2.0 * dot(row, &z[..i]) + (H[i * n + i] + prox) * z[i]);
         }
         for t in n..nw {
             hj += self.rho[self.w.coord_row[t]] * z[t] * z[t];
@@ -1303,6 +1464,9 @@ impl Kernel<'_> {
         for (sl, &t) in self.w.sl.iter_mut().zip(self.w.slot.iter()) {
             *sl = if t == NONE { 0.0 } else { self.w.x[t] };
         }
+        for &i in &self.w.fold[..self.nfold] {
+            self.w.sl[i] = self.w.y[i] / self.rho[i];
+        }
     }
 
     /// 1/2 x'Hx + f'x + sum rho_i/2 s_i^2 from the lower triangle of H.
@@ -1316,6 +1480,9 @@ impl Kernel<'_> {
         }
         for t in n..self.nw {
             v += 0.5 * self.rho[self.w.coord_row[t]] * x[t] * x[t];
+        }
+        for &i in &self.w.fold[..self.nfold] {
+            v += 0.5 * self.rho[i] * self.w.sl[i] * self.w.sl[i];
         }
         v
     }

@@ -36,15 +36,17 @@ pub struct QpDataRef<'a> {
     pub row_len: &'a [usize],
 }
 
-/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li N*N;
+/// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li, Hf N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow m). Li holds L' while
-/// H is factored, then a copy of L^-1.
+/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow, fold m). Li holds L'
+/// while H is factored, then a copy of L^-1; Hf the Hessian with folded soft rows.
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
     pub(crate) R: &'a mut [f64],
     pub(crate) Li: &'a mut [f64],
+    pub(crate) Hf: &'a mut [f64],
+    pub(crate) fold: &'a mut [usize],
     pub(crate) x: &'a mut [f64],
     pub(crate) d: &'a mut [f64],
     pub(crate) z: &'a mut [f64],
@@ -122,6 +124,8 @@ macro_rules! parts_impl {
                     Jt: $flat!(mut self.Jt),
                     R: $flat!(mut self.R),
                     Li: $flat!(mut self.Li),
+                    Hf: $flat!(mut self.Hf),
+                    fold: &mut self.fold[..],
                     x: &mut self.x[..],
                     d: &mut self.d[..],
                     z: &mut self.z[..],
@@ -186,7 +190,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (2 N^2 + 2 W^2 + N M + 11 M + 4 N + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (3 N^2 + 2 W^2 + N M + 12 M + 4 N + 10 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
@@ -202,6 +206,8 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     Jt: [[f64; W]; W],
     R: [[f64; W]; W],
     Li: [[f64; N]; N],
+    Hf: [[f64; N]; N],
+    fold: [usize; M],
     x: [f64; W],
     d: [f64; W],
     z: [f64; W],
@@ -244,6 +250,8 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             Jt: [[0.0; W]; W],
             R: [[0.0; W]; W],
             Li: [[0.0; N]; N],
+            Hf: [[0.0; N]; N],
+            fold: [0; M],
             x: [0.0; W],
             d: [0.0; W],
             z: [0.0; W],
@@ -329,6 +337,8 @@ mod vec_storage {
         Jt: Vec<f64>,
         R: Vec<f64>,
         Li: Vec<f64>,
+        Hf: Vec<f64>,
+        fold: Vec<usize>,
         x: Vec<f64>,
         d: Vec<f64>,
         z: Vec<f64>,
@@ -381,6 +391,8 @@ mod vec_storage {
                 Jt: vec![0.0; w * w],
                 R: vec![0.0; w * w],
                 Li: vec![0.0; n * n],
+                Hf: vec![0.0; n * n],
+                fold: vec![0; m],
                 x: vec![0.0; w],
                 d: vec![0.0; w],
                 z: vec![0.0; w],
