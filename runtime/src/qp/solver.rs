@@ -702,6 +702,9 @@ impl Kernel<'_> {
                 break st;
             }
             let solved = st == Status::Solved;
+            if solved {
+                self.refine();
+            }
             if solved && self.keep_folded() {
                 break st;
             }
@@ -1396,6 +1399,70 @@ impl Kernel<'_> {
         }
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+    }
+
+    /// One step of iterative refinement of x and the multipliers from the residuals of the
+    /// working set's KKT system, g = H_aug x + f_aug - N u and c = N'x - b (the folded
+    /// Hessian H + sum rho a a' is much worse conditioned than H, and J carries the rounding
+    /// of every update): the correction solves the same system with (f, b) = (g, -c),
+    /// dx = -J1 R^-T c - J2 J2' g, du = R^-1 (-R^-T c + J1' g).
+    fn refine(&mut self) {
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        let f: &[f64] = if self.nfold > 0 { self.w.feff } else { self.f };
+        let H: &[f64] = if self.nfold > 0 { self.w.Hf } else { self.H };
+        // g into z: H x + f from the lower triangle, the slacks' rho s, minus N u.
+        let (x, g) = (&*self.w.x, &mut *self.w.z);
+        for i in 0..n {
+            g[i] = f[i] + dot(&H[i * n..i * n + i + 1], &x[..=i]);
+        }
+        for i in 0..n {
+            let (xi, row) = (x[i], &H[i * n..i * n + i]);
+            axpy(xi, row, &mut g[..i]);
+        }
+        for t in n..nw {
+            g[t] = self.rho[self.w.coord_row[t]] * x[t];
+        }
+        for k in 0..q {
+            let (c, s) = (self.w.act_id[k], f64::from(self.w.act_side[k]));
+            let su = s * self.w.uact[k];
+            if c < n {
+                g[c] -= su;
+            } else {
+                let i = c - n;
+                let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+                axpy(-su, row, &mut g[..row.len()]);
+                let t = self.w.slot[i];
+                if t != NONE {
+                    g[t] += su;
+                }
+            }
+        }
+        if !g[..nw].iter().all(|v| v.is_finite()) {
+            return;
+        }
+        // d[..q] = R^-T (-c), d[q..] = -J2' g.
+        for k in 0..q {
+            let b = -self.slack(self.w.act_id[k], self.w.act_side[k]);
+            let col = &self.w.R[k * ld..k * ld + k + 1];
+            let v = (b - dot(&col[..k], &self.w.d[..k])) / col[k];
+            self.w.d[k] = v;
+        }
+        for j in q..nw {
+            self.w.d[j] = -dot(&self.w.Jt[j * ld..j * ld + nw], &self.w.z[..nw]);
+        }
+        combine_rows(self.w.Jt, ld, 0, &self.w.d[..nw], &mut self.w.r[..nw]);
+        let dx_ok = self.w.r[..nw].iter().all(|v| v.is_finite());
+        if !dx_ok {
+            return;
+        }
+        axpy(1.0, &self.w.r[..nw], &mut self.w.x[..nw]);
+        for k in 0..q {
+            self.w.d[k] += dot(&self.w.Jt[k * ld..k * ld + nw], &self.w.z[..nw]);
+        }
+        self.back_substitute_d();
+        for k in 0..q {
+            self.w.uact[k] += self.w.r[k];
+        }
     }
 
     /// [`Self::equality_solve`], adding the jump of x to the path.
