@@ -120,7 +120,7 @@ pub(crate) enum Factor {
 
 /// L^-1 of H + shift I = LL' into `out` (row-major with row stride `ld >= n`, lower
 /// triangle; columns i+1..n of row i zeroed), reading the lower triangle of H. `U` (n x n)
-/// receives L' on the way, `tmp` has length n.
+/// is scratch (it receives L' on the way), `tmp` has length n.
 pub(crate) fn cholesky_inverse(
     H: &[f64],
     shift: f64,
@@ -173,8 +173,31 @@ pub(crate) fn cholesky_inverse(
         }
         let (done, trail) = U.split_at_mut((k + kb) * n);
         let panel = &done[k * n..];
-        for (ii, rowi) in trail.chunks_exact_mut(n).enumerate() {
+        let rows = n - (k + kb);
+        let mut ii = 0;
+        while ii < rows {
             let i = k + kb + ii;
+            if kb == 4 && ii + 1 < rows {
+                // Rows i and i + 1 share the loads of the panel (same sums as one at a time).
+                let col = |j: usize| [panel[j], panel[n + j], panel[2 * n + j], panel[3 * n + j]];
+                let (c0, c1) = (col(i), col(i + 1));
+                let (r0, r1) = trail[ii * n..(ii + 2) * n].split_at_mut(n);
+                r0[i] -= (c0[0] * c0[0] + c0[1] * c0[1]) + (c0[2] * c0[2] + c0[3] * c0[3]);
+                let (lo, len) = (i + 1, n - i - 1);
+                let (o0, o1) = (&mut r0[lo..n], &mut r1[lo..n]);
+                let (a, b) = (&panel[lo..lo + len], &panel[n + lo..n + lo + len]);
+                let (e, d) = (
+                    &panel[2 * n + lo..2 * n + lo + len],
+                    &panel[3 * n + lo..3 * n + lo + len],
+                );
+                for t in 0..len {
+                    o0[t] -= (c0[0] * a[t] + c0[1] * b[t]) + (c0[2] * e[t] + c0[3] * d[t]);
+                    o1[t] -= (c1[0] * a[t] + c1[1] * b[t]) + (c1[2] * e[t] + c1[3] * d[t]);
+                }
+                ii += 2;
+                continue;
+            }
+            let rowi = &mut trail[ii * n..(ii + 1) * n];
             if kb == 4 {
                 let c = [panel[i], panel[n + i], panel[2 * n + i], panel[3 * n + i]];
                 let len = n - i;
@@ -193,6 +216,7 @@ pub(crate) fn cholesky_inverse(
                     axpy(-ut[i], &ut[i..n], &mut rowi[i..n]);
                 }
             }
+            ii += 1;
         }
         k += kb;
     }
@@ -205,8 +229,59 @@ pub(crate) fn cholesky_inverse(
         row[i + 1..].fill(0.0);
     }
     // In-place inverse, row by row: Linv[i][..i] = -(sum_k L[i][k] Linv[k][..=k]) / L[i][i].
-    // Rows k of Linv are zero beyond k: four rows k0..k0+4 touch t[..k0 + 4] only.
-    for i in 0..n {
+    // Rows k of Linv are zero beyond k: four rows k0..k0+4 touch t[..k0 + 4] only. Rows i and
+    // i + 1 share the passes over rows k < i (U, no longer needed, holds their sums).
+    let mut i = 0;
+    while i < n {
+        if i + 1 < n {
+            let (t0, t1) = U[..2 * n].split_at_mut(n);
+            let (t0, t1) = (&mut t0[..i], &mut t1[..i + 1]);
+            t0.fill(0.0);
+            t1.fill(0.0);
+            let (done, rest) = out.split_at_mut(i * ld);
+            let (row_i, rest) = rest.split_at_mut(ld);
+            let row_j = &mut rest[..n];
+            let quads = i / 4;
+            for b in 0..quads {
+                let k = 4 * b;
+                let c0 = [row_i[k], row_i[k + 1], row_i[k + 2], row_i[k + 3]];
+                let c1 = [row_j[k], row_j[k + 1], row_j[k + 2], row_j[k + 3]];
+                let len = k + 4;
+                let r = |j: usize| &done[(k + j) * ld..(k + j) * ld + len];
+                let (a, bb, e, d) = (r(0), r(1), r(2), r(3));
+                let (o0, o1) = (&mut t0[..len], &mut t1[..len]);
+                for t in 0..len {
+                    o0[t] += (c0[0] * a[t] + c0[1] * bb[t]) + (c0[2] * e[t] + c0[3] * d[t]);
+                    o1[t] += (c1[0] * a[t] + c1[1] * bb[t]) + (c1[2] * e[t] + c1[3] * d[t]);
+                }
+            }
+            for k in 4 * quads..i {
+                let row = &done[k * ld..k * ld + k + 1];
+                if row_i[k] != 0.0 {
+                    axpy(row_i[k], row, &mut t0[..k + 1]);
+                }
+                if row_j[k] != 0.0 {
+                    axpy(row_j[k], row, &mut t1[..k + 1]);
+                }
+            }
+            let inv = 1.0 / row_i[i];
+            for (o, v) in row_i[..i].iter_mut().zip(t0.iter()) {
+                *o = -inv * v;
+            }
+            row_i[i] = inv;
+            // Row i + 1's last term uses the finished row i.
+            let lji = row_j[i];
+            if lji != 0.0 {
+                axpy(lji, &row_i[..=i], t1);
+            }
+            let inv = 1.0 / row_j[i + 1];
+            for (o, v) in row_j[..=i].iter_mut().zip(t1.iter()) {
+                *o = -inv * v;
+            }
+            row_j[i + 1] = inv;
+            i += 2;
+            continue;
+        }
         let t = &mut tmp[..i];
         t.fill(0.0);
         let (done, row_i) = out.split_at_mut(i * ld);
@@ -232,6 +307,7 @@ pub(crate) fn cholesky_inverse(
             *o = -inv * v;
         }
         row_i[i] = inv;
+        i += 1;
     }
     Factor::Ok
 }
