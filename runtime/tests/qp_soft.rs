@@ -509,6 +509,14 @@ fn folded_soft_warm_members_match_cold() {
         let mut sp = random_soft(&mut rng, N, M - 4, 4);
         sp.p.lb.fill(-1e20);
         sp.p.ub.fill(1e20);
+        // Penalties on the scale of H (larger ones are not folded: conditioning).
+        let hmax = (0..N).map(|j| sp.p.H[j * N + j]).fold(0.0, f64::max);
+        for i in 0..sp.p.m {
+            let a2: f64 = sp.p.row(i).iter().map(|v| v * v).sum();
+            if sp.rho[i].is_finite() && a2 > 0.0 {
+                sp.rho[i] = sp.rho[i].min(10.0 * hmax / a2);
+            }
+        }
         let mut qp = sp.native(2 * N + M);
         assert_eq!(qp.solve(), Status::Solved, "tick {tick}");
         // Soft equality rows keep their coordinates; the other soft members are folded.

@@ -23,8 +23,10 @@ const NONE: usize = usize::MAX;
 const WARM_BUDGET: usize = 10;
 
 /// A soft row is only folded into the Hessian while rho_i |a_i|^2 stays below this multiple of
-/// the largest diagonal entry of H (a larger penalty would spoil the conditioning of Hf).
-const FOLD_LIMIT: f64 = 1e8;
+/// the largest diagonal entry of H: the slack a'x - b of a folded row is a difference, whose
+/// rounding rho amplifies (folding the C-Runner's rows, at 3e3..5e3, moved plans up to 8e-6
+/// along flat directions of the cost; the humanoid's are at 0.2..30).
+const FOLD_LIMIT: f64 = 1e2;
 
 /// Folded solves from a corrected warm list before the warm start falls back to slack
 /// coordinates for every soft member.
