@@ -1119,12 +1119,12 @@ impl Kernel<'_> {
         let (path, hpath) = (self.path, self.hpath);
         // Rows that may be violated by both bounds (the thresholds are never NaN: set from
         // finite values only), then their values, four rows per pass over x.
+        // Branch-free compaction (nd <= i: the slot written is always in range).
         let mut nd = 0;
+        let due = &mut *self.w.due;
         for (i, (&t, &th)) in self.w.rthr.iter().zip(self.w.rthr_h.iter()).enumerate() {
-            if t <= path && th <= hpath {
-                self.w.due[nd] = i;
-                nd += 1;
-            }
+            due[nd] = i;
+            nd += usize::from((t <= path) & (th <= hpath));
         }
         let mut k = 0;
         while k < nd {
@@ -1155,7 +1155,7 @@ impl Kernel<'_> {
                 let mut margin = f64::INFINITY;
                 if finite(lo) {
                     margin = v - lo;
-                    if (lo - v) / nrm.max(lo.abs()) > tol {
+                    if lo - v > tol * nrm.max(lo.abs()) {
                         let viol = (lo - v) / self.hnorm_row(i);
                         if viol > best {
                             best = viol;
@@ -1165,7 +1165,7 @@ impl Kernel<'_> {
                 }
                 if finite(hi) {
                     margin = margin.min(hi - v);
-                    if (v - hi) / nrm.max(hi.abs()) > tol {
+                    if v - hi > tol * nrm.max(hi.abs()) {
                         let viol = (v - hi) / self.hnorm_row(i);
                         if viol > best {
                             best = viol;
