@@ -102,6 +102,15 @@ macro_rules! no_allocation_test {
     };
 }
 
+/// The counter sees this binary's allocations (else the tests below would pass vacuously).
+#[test]
+fn the_counter_counts_an_allocation() {
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert_eq!(allocations() - before, 1);
+    drop(v);
+}
+
 no_allocation_test!(
     c_runner_sea_solve_allocates_nothing,
     c_runner_sea,
