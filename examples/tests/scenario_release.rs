@@ -122,19 +122,8 @@ fn check_lift_and_stance(name: &str, log: &Log, off_from: f64, lift: f64) {
 /// balancing on the left foot and lifts the right one.
 #[test]
 fn mpc_unloads_the_right_foot_before_the_release() {
-    let opts = ScenarioOptions {
-        duration: 1.6,
-        ..ScenarioOptions::default()
-    };
-    let mpc = run_scenario(Distribution::Predictive, opts.clone()).unwrap();
-    assert!(!mpc.fell, "fell at {:.3} s", mpc.duration());
-    assert!((mpc.duration() - 1.6).abs() < 1e-9);
+    let (opts, mpc, f) = mpc_release("mpc", Actuation::SeriesElastic);
     let mg = mpc.weight;
-    let f = mpc.desired_normal_force(RIGHT, opts.mpc_release).unwrap();
-    eprintln!(
-        "mpc: right force at release {f:.2} N ({:.1} % of m g)",
-        100.0 * f / mg
-    );
     assert!(f.abs() < 0.03 * mg, "right force at release {f} N");
     // 0.15 s before the release it still carried weight (the CoM was 1.2 cm short of the
     // goal): the last of the unloading is the preview's.
@@ -145,8 +134,6 @@ fn mpc_unloads_the_right_foot_before_the_release() {
         early > 0.15 * mg,
         "right force 0.15 s before release {early} N"
     );
-    assert_eq!(mpc.limit_violations(), 0);
-    assert_eq!(mpc.fallbacks(), 0);
     // The CoM arrived over the left sole (within 1 cm of the goal) by the release.
     let s = at(&mpc, opts.mpc_release);
     assert!(
@@ -164,24 +151,30 @@ fn mpc_unloads_the_right_foot_before_the_release() {
 /// fell at 0.60 s (see the spec's description).
 #[test]
 fn mpc_visco_elastic_balances_through_the_release() {
+    let (_, mpc, f) = mpc_release("mpc vea", Actuation::ViscoElastic);
+    assert!(f.abs() < 0.1 * mpc.weight, "right force at release {f} N");
+    check_lift_and_stance("mpc vea", &mpc, 1.1, 0.015);
+}
+
+/// The MPC's 1.6 s run with `actuation`: balanced through it, no limit violation, no
+/// fallback; returns the options, the log and the desired right normal force at the release.
+fn mpc_release(name: &str, actuation: Actuation) -> (ScenarioOptions, Log, f64) {
     let opts = ScenarioOptions {
         duration: 1.6,
-        actuation: Actuation::ViscoElastic,
+        actuation,
         ..ScenarioOptions::default()
     };
     let mpc = run_scenario(Distribution::Predictive, opts.clone()).unwrap();
-    assert!(!mpc.fell, "fell at {:.3} s", mpc.duration());
+    assert!(!mpc.fell, "{name}: fell at {:.3} s", mpc.duration());
     assert!((mpc.duration() - 1.6).abs() < 1e-9);
-    let mg = mpc.weight;
-    let f = mpc.desired_normal_force(RIGHT, opts.mpc_release).unwrap();
-    eprintln!(
-        "mpc vea: right force at release {f:.2} N ({:.1} % of m g)",
-        100.0 * f / mg
-    );
-    assert!(f.abs() < 0.1 * mg, "right force at release {f} N");
     assert_eq!(mpc.limit_violations(), 0);
     assert_eq!(mpc.fallbacks(), 0);
-    check_lift_and_stance("mpc vea", &mpc, 1.1, 0.015);
+    let f = mpc.desired_normal_force(RIGHT, opts.mpc_release).unwrap();
+    eprintln!(
+        "{name}: right force at release {f:.2} N ({:.1} % of m g)",
+        100.0 * f / mpc.weight
+    );
+    (opts, mpc, f)
 }
 
 /// The instantaneous QP's run balances through the release and the lift too (Fig. 2, red:
