@@ -440,6 +440,36 @@ fn finite(v: f64) -> bool {
     v.abs() < INFINITY
 }
 
+/// The working-set KKT solve shared by [`Kernel::equality_solve`] and [`Kernel::refine`]:
+/// with `d[..q] = b` on entry (the working sides), leaves `d[..q] = R^-T b + J1' lin` for the
+/// multipliers' back substitution and writes `out = J1 R^-T b - J2 J2' lin` (x, or a
+/// correction of x). `lin` is the linear term over its own length (n, or the working
+/// dimension).
+fn working_set_solve(
+    Jt: &[f64],
+    R: &[f64],
+    ld: usize,
+    q: usize,
+    nw: usize,
+    lin: &[f64],
+    d: &mut [f64],
+    out: &mut [f64],
+) {
+    let len = lin.len();
+    // d[..q] = R^-T b (forward substitution), d[q..] = -J2' lin.
+    for k in 0..q {
+        let col = &R[k * ld..k * ld + k + 1];
+        d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
+    }
+    for j in q..nw {
+        d[j] = -dot(&Jt[j * ld..j * ld + len], lin);
+    }
+    combine_rows(Jt, ld, 0, &d[..nw], out);
+    for k in 0..q {
+        d[k] += dot(&Jt[k * ld..k * ld + len], lin);
+    }
+}
+
 impl Kernel<'_> {
     fn constraint(&self, c: usize) -> Constraint {
         if c < self.n {
@@ -1385,20 +1415,11 @@ impl Kernel<'_> {
         } else {
             self.f
         };
-        // d[..q] = R^-T b (forward substitution), d[q..] = -J2' f.
         for k in 0..q {
-            let b = self.rhs(self.w.act_id[k], self.w.act_side[k]);
-            let col = &self.w.R[k * ld..k * ld + k + 1];
-            let v = (b - dot(&col[..k], &self.w.d[..k])) / col[k];
-            self.w.d[k] = v;
+            self.w.d[k] = self.rhs(self.w.act_id[k], self.w.act_side[k]);
         }
-        for j in q..nw {
-            self.w.d[j] = -dot(&self.w.Jt[j * ld..j * ld + n], f);
-        }
-        combine_rows(self.w.Jt, ld, 0, &self.w.d[..nw], &mut self.w.x[..nw]);
-        for k in 0..q {
-            self.w.d[k] += dot(&self.w.Jt[k * ld..k * ld + n], f);
-        }
+        let (Jt, R, d, x) = (&*self.w.Jt, &*self.w.R, &mut *self.w.d, &mut *self.w.x);
+        working_set_solve(Jt, R, ld, q, nw, &f[..n], d, &mut x[..nw]);
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
     }
@@ -1442,25 +1463,22 @@ impl Kernel<'_> {
         if !g[..nw].iter().all(|v| v.is_finite()) {
             return;
         }
-        // d[..q] = R^-T (-c), d[q..] = -J2' g.
         for k in 0..q {
-            let b = -self.slack(self.w.act_id[k], self.w.act_side[k]);
-            let col = &self.w.R[k * ld..k * ld + k + 1];
-            let v = (b - dot(&col[..k], &self.w.d[..k])) / col[k];
-            self.w.d[k] = v;
+            self.w.d[k] = -self.slack(self.w.act_id[k], self.w.act_side[k]);
         }
-        for j in q..nw {
-            self.w.d[j] = -dot(&self.w.Jt[j * ld..j * ld + nw], &self.w.z[..nw]);
-        }
-        combine_rows(self.w.Jt, ld, 0, &self.w.d[..nw], &mut self.w.r[..nw]);
+        let (Jt, R, d, g, dx) = (
+            &*self.w.Jt,
+            &*self.w.R,
+            &mut *self.w.d,
+            &*self.w.z,
+            &mut *self.w.r,
+        );
+        working_set_solve(Jt, R, ld, q, nw, &g[..nw], d, &mut dx[..nw]);
         let dx_ok = self.w.r[..nw].iter().all(|v| v.is_finite());
         if !dx_ok {
             return;
         }
         axpy(1.0, &self.w.r[..nw], &mut self.w.x[..nw]);
-        for k in 0..q {
-            self.w.d[k] += dot(&self.w.Jt[k * ld..k * ld + nw], &self.w.z[..nw]);
-        }
         self.back_substitute_d();
         for k in 0..q {
             self.w.uact[k] += self.w.r[k];
