@@ -36,8 +36,13 @@
 //! its side b with its free slack adds `rho_i/2 (a_i'x - b)^2` to the objective, so the solve
 //! runs on `H + sum rho_i a_i a_i'` with neither slack coordinates nor factor updates for
 //! them. It is accepted if every folded row's multiplier `-rho_i (a_i'x - b)` (times the
-//! side's sign) ends with the right sign; else the solve is repeated without the wrong ones
-//! (twice at most), then with slack coordinates for all.
+//! side's sign) ends with the right sign; else the wrong ones leave the Hessian in place: each
+//! gets its slack coordinate inside the current factorization (an O(n^2) update of J, no new
+//! factorization) and the iteration goes on from there, until every row still folded has the
+//! right sign. Only if that update would be inaccurate (the row dominates the Hessian along
+//! its normal) is the solve repeated without the wrong ones (twice at most), then with slack
+//! coordinates for all. With rows folded, the warm bound members are factored last (a
+//! permuted factorization in which they need no update of J either).
 //!
 //! # Multipliers (sign convention)
 //!

@@ -581,3 +581,107 @@ fn folded_soft_warm_members_match_cold() {
         "the warm start folded its soft members only {folded} times"
     );
 }
+
+/// Folded warm members whose multipliers end with the wrong sign are unfolded in place (their
+/// slack coordinate enters the current factorization, no new one): the warm solve still
+/// reports the x, slacks, duals and objective of a cold solve and of clarabel on the
+/// explicit-slack formulation, with the augmented KKT conditions met. The ticks move f enough
+/// that the previous working set is wrong for some folded rows; every other tick has finite
+/// bounds, whose warm members are then factored last beside the folded rows.
+#[test]
+fn wrong_sign_folded_rows_unfold_in_place_and_match_cold() {
+    let mut rng = rng(31);
+    const N: usize = 12;
+    const M: usize = 20;
+    let (mut unfolded_ticks, mut unfolded_rows, mut bound_ticks) = (0, 0, 0);
+    for tick in 0..60 {
+        let mut sp = random_soft(&mut rng, N, M - 4, 4);
+        if tick % 2 == 0 {
+            sp.p.lb.fill(-1e20);
+            sp.p.ub.fill(1e20);
+        }
+        let hmax = (0..N).map(|j| sp.p.H[j * N + j]).fold(0.0, f64::max);
+        for i in 0..sp.p.m {
+            let a2: f64 = sp.p.row(i).iter().map(|v| v * v).sum();
+            if sp.rho[i].is_finite() && a2 > 0.0 {
+                sp.rho[i] = sp.rho[i].min(10.0 * hmax / a2);
+            }
+        }
+        let mut qp = sp.native(2 * N + M);
+        assert_eq!(qp.solve(), Status::Solved, "tick {tick}");
+        let fscale = sp.p.f.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let df: Vec<f64> = (0..N)
+            .map(|_| uniform(&mut rng, -0.3, 0.3) * fscale)
+            .collect();
+        for (f, d) in qp.data_mut().f.iter_mut().zip(&df) {
+            *f += d;
+        }
+        let bound_members = qp
+            .working_set()
+            .filter(|a| matches!(a.constraint, mpc_runtime::qp::Constraint::Bound(_)))
+            .count();
+        assert_eq!(qp.solve_warm(), Status::Solved, "tick {tick}");
+        if qp.unfolded_in_place() > 0 {
+            unfolded_ticks += 1;
+            unfolded_rows += qp.unfolded_in_place();
+            if bound_members > 0 {
+                bound_ticks += 1;
+            }
+        }
+        let mut cold = sp.native(2 * N + M);
+        for (f, d) in cold.data_mut().f.iter_mut().zip(&df) {
+            *f += d;
+        }
+        assert_eq!(cold.solve(), Status::Solved, "tick {tick}");
+        for (a, b) in qp.x().iter().zip(cold.x()) {
+            assert!(close(*a, *b, 1e-8), "tick {tick}: x warm {a} cold {b}");
+        }
+        for (a, b) in qp.slacks().iter().zip(cold.slacks()) {
+            assert!(close(*a, *b, 1e-8), "tick {tick}: slack warm {a} cold {b}");
+        }
+        for (a, b) in qp.row_duals().iter().zip(cold.row_duals()) {
+            assert!(close(*a, *b, 1e-7), "tick {tick}: dual warm {a} cold {b}");
+        }
+        assert!(
+            close(qp.objective(), cold.objective(), 1e-10),
+            "tick {tick}"
+        );
+        let mut ex = sp.explicit();
+        for (f, d) in ex.f.iter_mut().zip(&df) {
+            *f += d;
+        }
+        let (rst, _, objr) = clarabel(&ex);
+        assert_eq!(rst, RefStatus::Solved, "tick {tick}: clarabel");
+        assert!(
+            close(qp.objective(), objr, 1e-8),
+            "tick {tick}: objective {} vs clarabel {objr}",
+            qp.objective()
+        );
+        let soft = sp.soft_rows();
+        let mut xa = qp.x().to_vec();
+        xa.extend(soft.iter().map(|&i| qp.slacks()[i]));
+        let mut z = qp.bound_duals().to_vec();
+        z.resize(ex.n, 0.0);
+        let kkt = kkt_residual(&ex, &xa, qp.row_duals(), &z);
+        assert!(kkt < 1e-9, "tick {tick}: augmented KKT residual {kkt:e}");
+        for &i in &soft {
+            let (y, s) = (qp.row_duals()[i], qp.slacks()[i]);
+            assert!(
+                (y - sp.rho[i] * s).abs() <= 1e-12 * (1.0 + y.abs()),
+                "tick {tick}"
+            );
+        }
+    }
+    eprintln!(
+        "unfolded in place: {unfolded_rows} rows in {unfolded_ticks} of 60 ticks, \
+         {bound_ticks} of them with bound members"
+    );
+    assert!(
+        unfolded_ticks > 10,
+        "rows were unfolded in place in only {unfolded_ticks} ticks"
+    );
+    assert!(
+        bound_ticks > 3,
+        "bound members beside unfolded rows in only {bound_ticks} ticks"
+    );
+}

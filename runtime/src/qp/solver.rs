@@ -25,12 +25,21 @@ const WARM_BUDGET: usize = 10;
 /// A soft row is only folded into the Hessian while rho_i |a_i|^2 stays below this multiple of
 /// the largest diagonal entry of H: the slack a'x - b of a folded row is a difference, whose
 /// rounding rho amplifies (folding the C-Runner's rows, at 3e3..5e3, moved plans up to 8e-6
-/// along flat directions of the cost; the humanoid's are at 0.2..30).
-const FOLD_LIMIT: f64 = 1e2;
+/// along flat directions of the cost; the humanoid's warm members are at 0.2..3e3, those up
+/// to 1e3 are folded: at the former limit 1e2 the dozen between 1e2 and 1e3 per tick each
+/// cost a slack coordinate and a Householder update of J).
+const FOLD_LIMIT: f64 = 1e3;
 
-/// Folded solves from a corrected warm list before the warm start falls back to slack
-/// coordinates for every soft member.
+/// Folded solves from a corrected warm list (when the wrong rows cannot be unfolded in place,
+/// [`Kernel::unfold_wrong`]) before the warm start falls back to slack coordinates for every
+/// soft member.
 const REFOLDS: usize = 2;
+
+/// A folded row is only unfolded in place ([`Kernel::unfold_row`]) while 1 - rho a'Hf^-1 a,
+/// the ratio of the determinants of the Hessian without and with the row, stays above this:
+/// below, taking the row out of the inverse factor would lose too many digits, and the solve
+/// is repeated from a new factorization instead.
+const UNFOLD_GAP: f64 = 1e-10;
 
 /// The dense QP solver over a storage `S` (see the module docs of [`super`]).
 #[derive(Debug)]
@@ -49,6 +58,8 @@ pub struct QpSolver<S: Storage> {
     /// Working-set changes of the last cold start (the warm budget's estimate).
     cold_iterations: Option<usize>,
     restarted: bool,
+    /// Folded rows the last solve unfolded in place.
+    unfolded: usize,
     status: Status,
     objective: f64,
 }
@@ -127,6 +138,7 @@ impl<S: Storage> QpSolver<S> {
             iterations: 0,
             cold_iterations: None,
             restarted: false,
+            unfolded: 0,
             status: Status::Unsolved,
             objective: f64::NAN,
         })
@@ -247,6 +259,12 @@ impl<S: Storage> QpSolver<S> {
     pub fn cold_iterations(&self) -> Option<usize> {
         self.cold_iterations
     }
+    /// Folded warm members (module docs of [`super`]) whose multiplier ended with the wrong
+    /// sign and that the last solve gave their slack coordinate in place, without a new
+    /// factorization.
+    pub fn unfolded_in_place(&self) -> usize {
+        self.unfolded
+    }
     /// The last [`Self::solve_warm`] abandoned its working set and restarted cold.
     pub fn warm_restarted(&self) -> bool {
         self.restarted
@@ -352,6 +370,8 @@ impl<S: Storage> QpSolver<S> {
             equalities: 0,
             usable: 0,
             nfold: 0,
+            unfolded: 0,
+            li_stale: false,
             restarted: false,
             path: 0.0,
             hpath: 0.0,
@@ -374,6 +394,7 @@ impl<S: Storage> QpSolver<S> {
         self.iterations = k.iter;
         self.cold_iterations = k.cold_est;
         self.restarted = k.restarted;
+        self.unfolded = k.unfolded;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
             _ => k.objective(),
@@ -403,6 +424,12 @@ struct Kernel<'a> {
     usable: usize,
     /// Soft warm members folded into the Hessian (`fold[..nfold]`, see [`Kernel::fold_warm`]).
     nfold: usize,
+    /// Folded rows given their slack coordinate in place during this solve
+    /// ([`Kernel::unfold_wrong`]).
+    unfolded: usize,
+    /// Li no longer is the inverse factor of the Hessian in use (a row was unfolded in place):
+    /// [`Kernel::hnorm_row`] reads J instead.
+    li_stale: bool,
     /// The warm start was abandoned for a cold one.
     restarted: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
@@ -720,15 +747,20 @@ impl Kernel<'_> {
             }
         };
         // First with the soft warm members folded into the Hessian. If the solve ends with
-        // some of their multipliers of the wrong sign, again from its working set without
+        // some of their multipliers of the wrong sign, those are unfolded in place and the
+        // iteration goes on; if that is not possible, again from its working set without
         // those (a few times), else with every member a constraint.
         let mut fold = q_warm > 0 && zero_row.is_none();
         let (mut q_warm, mut refolds) = (q_warm, 0);
+        let mut resumed = None;
         let mut status = loop {
-            let st = match self.phases(q_warm, fold, zero_row) {
-                Ok(st) => st,
-                Err(st) if self.nfold == 0 => return st,
-                Err(_) => Status::NumericalError,
+            let st = match resumed.take() {
+                Some(st) => st,
+                None => match self.phases(q_warm, fold, zero_row) {
+                    Ok(st) => st,
+                    Err(st) if self.nfold == 0 => return st,
+                    Err(_) => Status::NumericalError,
+                },
             };
             if self.nfold == 0 {
                 break st;
@@ -737,8 +769,21 @@ impl Kernel<'_> {
             if solved {
                 self.refine();
             }
-            if solved && self.keep_folded() {
+            let kept = solved && self.keep_folded();
+            if kept {
                 break st;
+            }
+            // The wrong rows get their slack coordinate in the current factorization and the
+            // iteration goes on from there (each pass unfolds at least one row).
+            if solved && self.q + self.nfold <= self.cap && self.unfold_wrong() {
+                let st = self.resume();
+                if st != Status::MaxIterations {
+                    resumed = Some(st);
+                    continue;
+                }
+                // Over the warm budget: the unfolded path from the warm list.
+                fold = false;
+                continue;
             }
             if solved && refolds < REFOLDS && self.q + self.nfold <= self.cap {
                 refolds += 1;
@@ -847,9 +892,14 @@ impl Kernel<'_> {
         self.w.hrow.fill(f64::NAN);
         self.prox = 0.0;
         self.nfold = 0;
+        self.li_stale = false;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
-        if fold && self.fold_warm(q_warm) {
+        let folded = fold && self.fold_warm(q_warm);
+        let nb = self.factor_bounds_first(q_warm);
+        if nb > 0 {
+            factor = Factor::Ok;
+        } else if folded {
             factor = cholesky_inverse(self.w.Hf, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
             if factor != Factor::Ok {
                 // H alone then decides convexity and the proximal fallback.
@@ -860,7 +910,7 @@ impl Kernel<'_> {
                 self.nfold = 0;
             }
         }
-        if self.nfold == 0 {
+        if self.nfold == 0 && nb == 0 {
             factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
         }
         if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
@@ -872,6 +922,8 @@ impl Kernel<'_> {
             );
         }
         match factor {
+            // Permuted, J is not triangular: Li stays scratch and hnorm_row reads J.
+            Factor::Ok if nb > 0 => self.li_stale = true,
             Factor::Ok => {
                 for j in 0..n {
                     self.w.Li[j * n..(j + 1) * n].copy_from_slice(&self.w.Jt[j * ld..j * ld + n]);
@@ -895,8 +947,8 @@ impl Kernel<'_> {
                 return Err(Status::CapacityExceeded);
             }
         }
-        self.equalities = self.q;
-        self.usable = self.nfold;
+        self.equalities = self.q - nb;
+        self.usable = self.nfold + nb;
         for k in 0..q_warm {
             let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
             if c >= n + m || self.state(c) != 0 || self.is_equality(c) {
@@ -916,6 +968,93 @@ impl Kernel<'_> {
             self.equality_solve();
         }
         Ok(())
+    }
+
+    /// Factorizes the folded Hessian Hf (only when rows were folded: a warm start without
+    /// folded rows keeps its path as it was) with the usable bound
+    /// members of the warm list last, in reverse order, and the rows of the inverse factor
+    /// reversed: J'e_b of the k-th of them then is zero beyond entry k, so they form the
+    /// first k columns of J'N = [R; 0] as they are (no Householder update per member, the
+    /// O(n^2) cost of each). The permutation lives in coord_row[..n] (unused: coordinates
+    /// below n are x), the permuted matrix in R. Returns how many bounds entered the working
+    /// set (0: none, or the permuted matrix did not factorize and nothing changed).
+    fn factor_bounds_first(&mut self, q_warm: usize) -> usize {
+        let (n, ld, tol) = (self.n, self.cap, self.s.pivot_tol);
+        if self.nfold == 0 {
+            return 0;
+        }
+        let mut nb = 0;
+        for k in 0..q_warm {
+            let (c, side) = (self.w.warm_id[k], self.w.warm_side[k]);
+            if c >= n || self.w.bstate[c] != 0 || self.lb[c] == self.ub[c] {
+                continue;
+            }
+            let side: i8 = if side > 0 { 1 } else { -1 };
+            if !finite(if side > 0 { self.lb[c] } else { self.ub[c] }) {
+                continue;
+            }
+            self.w.bstate[c] = side;
+            self.w.act_id[nb] = c;
+            self.w.act_side[nb] = side;
+            nb += 1;
+        }
+        if nb == 0 {
+            return 0;
+        }
+        let perm = &mut self.w.coord_row[..n];
+        let mut p = 0;
+        for (j, &st) in self.w.bstate.iter().enumerate() {
+            if st == 0 {
+                perm[p] = j;
+                p += 1;
+            }
+        }
+        for k in 0..nb {
+            perm[n - 1 - k] = self.w.act_id[k];
+        }
+        let M: &[f64] = self.w.Hf;
+        let S = &mut self.w.R[..n * n];
+        for i in 0..n {
+            let pi = perm[i];
+            for (j, v) in S[i * n..i * n + i + 1].iter_mut().enumerate() {
+                let pj = perm[j];
+                *v = if pi >= pj {
+                    M[pi * n + pj]
+                } else {
+                    M[pj * n + pi]
+                };
+            }
+        }
+        // The permuted inverse factor into Li (row stride n), Jt as the factorization's scratch.
+        let factor = cholesky_inverse(S, 0.0, n, n, self.w.Li, self.w.Jt, self.w.d, tol);
+        if factor != Factor::Ok {
+            for k in 0..nb {
+                self.w.bstate[self.w.act_id[k]] = 0;
+            }
+            return 0;
+        }
+        // Row r of Jt := row n - 1 - r of the permuted inverse factor, columns un-permuted
+        // (that row is zero beyond its diagonal entry).
+        for r in 0..n {
+            let len = n - r;
+            let src = &self.w.Li[(n - 1 - r) * n..(n - 1 - r) * n + len];
+            let row = &mut self.w.Jt[r * ld..r * ld + n];
+            for (&pc, &v) in perm[..len].iter().zip(src) {
+                row[pc] = v;
+            }
+            for &pc in &perm[len..] {
+                row[pc] = 0.0;
+            }
+        }
+        for k in 0..nb {
+            let (b, s) = (self.w.act_id[k], f64::from(self.w.act_side[k]));
+            for r in 0..=k {
+                self.w.R[k * ld + r] = s * self.w.Jt[r * ld + b];
+            }
+            self.w.uact[k] = 0.0;
+        }
+        self.q = nb;
+        nb
     }
 
     /// Folds the usable soft members of the warm list into the Hessian: a soft row held at
@@ -952,15 +1091,52 @@ impl Kernel<'_> {
                 self.w.feff.copy_from_slice(self.f);
             }
             let a = &self.A[i * n..i * n + self.row_len[i].min(n)];
-            for (j, &aj) in a.iter().enumerate() {
-                if aj != 0.0 {
-                    axpy(rho * aj, &a[..=j], &mut self.w.Hf[j * n..j * n + j + 1]);
-                }
-            }
             axpy(-rho * b, a, &mut self.w.feff[..a.len()]);
             self.set_state(c, side);
             self.w.fold[self.nfold] = i;
             self.nfold += 1;
+        }
+        // Hf += sum rho a a' (lower triangle), four rows per pass over Hf on their common
+        // support, each row's remaining support alone.
+        let mut k = 0;
+        while k < self.nfold {
+            let take = (self.nfold - k).min(4);
+            let mut idx = [self.w.fold[k]; 4];
+            idx[..take].copy_from_slice(&self.w.fold[k..k + take]);
+            let rows = idx.map(|i| &self.A[i * n..i * n + self.row_len[i].min(n)]);
+            let rho = idx.map(|i| self.rho[i]);
+            let common = if take == 4 {
+                rows.iter().map(|r| r.len()).min().unwrap_or(0)
+            } else {
+                0
+            };
+            let [a0, a1, a2, a3] = rows.map(|r| &r[..common]);
+            for j in 0..common {
+                let c = [
+                    rho[0] * a0[j],
+                    rho[1] * a1[j],
+                    rho[2] * a2[j],
+                    rho[3] * a3[j],
+                ];
+                if c == [0.0; 4] {
+                    continue;
+                }
+                let out = &mut self.w.Hf[j * n..j * n + j + 1];
+                let (b0, b1, b2, b3) = (&a0[..=j], &a1[..=j], &a2[..=j], &a3[..=j]);
+                for t in 0..=j {
+                    out[t] += (c[0] * b0[t] + c[1] * b1[t]) + (c[2] * b2[t] + c[3] * b3[t]);
+                }
+            }
+            for r in 0..take {
+                let a = rows[r];
+                for j in common..a.len() {
+                    let aj = a[j];
+                    if aj != 0.0 {
+                        axpy(rho[r] * aj, &a[..=j], &mut self.w.Hf[j * n..j * n + j + 1]);
+                    }
+                }
+            }
+            k += take;
         }
         self.nfold > 0
     }
@@ -1009,6 +1185,143 @@ impl Kernel<'_> {
             }
         }
         k
+    }
+
+    /// After a folded solve that [`Self::keep_folded`] rejected: every folded row whose
+    /// multiplier is below -tol leaves the Hessian and gets its slack coordinate in the
+    /// current factorization ([`Self::unfold_row`]), off the working set. False (nothing
+    /// changed that [`Self::start`] does not rebuild) if a multiplier is NaN, no row is
+    /// wrong, or a row cannot be unfolded in place (capacity, conditioning).
+    fn unfold_wrong(&mut self) -> bool {
+        let (n, q, nf) = (self.n, self.q, self.nfold);
+        let folded = &self.w.uact[q..q + nf];
+        if folded.iter().any(|u| u.is_nan()) {
+            return false;
+        }
+        let umax = self.w.uact[..q + nf]
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let tol = self.s.dual_tol * umax.max(1.0);
+        if !folded.iter().any(|&u| u < -tol) {
+            return false;
+        }
+        for k in 0..nf {
+            if self.w.uact[q + k] < -tol && !self.unfold_row(self.w.fold[k]) {
+                return false;
+            }
+        }
+        // The unfolded rows leave Hf and feff; the others stay in fold[..].
+        let mut kept = 0;
+        for k in 0..nf {
+            let i = self.w.fold[k];
+            if self.w.uact[q + k] >= -tol {
+                self.w.fold[kept] = i;
+                kept += 1;
+                continue;
+            }
+            let b = if self.w.act_side[q + k] > 0 {
+                self.l[i]
+            } else {
+                self.u[i]
+            };
+            let rho = self.rho[i];
+            let a = &self.A[i * n..i * n + self.row_len[i].min(n)];
+            for (j, &aj) in a.iter().enumerate() {
+                if aj != 0.0 {
+                    axpy(-rho * aj, &a[..=j], &mut self.w.Hf[j * n..j * n + j + 1]);
+                }
+            }
+            axpy(rho * b, a, &mut self.w.feff[..a.len()]);
+            self.unfolded += 1;
+        }
+        self.nfold = kept;
+        // The Hessian changed: the cached H^-1 lengths and Li are stale.
+        self.w.hbound.fill(f64::NAN);
+        self.w.hrow.fill(f64::NAN);
+        self.li_stale = true;
+        true
+    }
+
+    /// Takes folded row i (slot NONE, in no working position) out of the Hessian in place:
+    /// with H_c = H' + rho a a' the current Hessian and J J' = H_c^-1, d = J'a, the space
+    /// gains the slack coordinate s = a'x - e of the row (e its constraint value, held at 0
+    /// while folded). In (x, e) the Hessian is [[H_c, -rho a], [-rho a', rho]], whose inverse
+    /// factor is [[J, c], [0, 1/delta]] with c = rho J d / delta, delta^2 = rho (1 - rho |d|^2);
+    /// mapped to (x, s) the old columns of J gain d_j at s and the new column is
+    /// [c; rho |d|^2 / delta - 1/delta]. The working normals (no component at s) then have
+    /// J'N = [R; g'] with g = rho/delta R'd[..q]: rotations of the new column into the
+    /// active ones zero g and keep R triangular. O(nw^2) instead of a new factorization.
+    /// False if out of capacity or 1 - rho |d|^2 is too small to take the row out accurately.
+    fn unfold_row(&mut self, i: usize) -> bool {
+        let (n, q, ld) = (self.n, self.q, self.cap);
+        if self.w.slot[i] != NONE || (self.nw >= self.cap && !self.release_slot()) {
+            return false;
+        }
+        let (nw, t) = (self.nw, self.nw);
+        if t >= ld {
+            return false;
+        }
+        let dn = self.normal_in_j(n + i, 1);
+        let rho = self.rho[i];
+        let gap = 1.0 - rho * dn;
+        if gap.is_nan() || gap <= UNFOLD_GAP {
+            return false;
+        }
+        let delta = libm::sqrt(rho * gap);
+        let cs = rho / delta;
+        combine_rows(self.w.Jt, ld, 0, &self.w.d[..nw], &mut self.w.z[..nw]);
+        for k in 0..q {
+            let col = &self.w.R[k * ld..k * ld + k + 1];
+            self.w.r[k] = cs * dot(col, &self.w.d[..=k]);
+        }
+        for j in 0..nw {
+            self.w.Jt[j * ld + t] = self.w.d[j];
+        }
+        {
+            let row = &mut self.w.Jt[t * ld..t * ld + t + 1];
+            for (o, zk) in row.iter_mut().zip(self.w.z[..nw].iter()) {
+                *o = cs * zk;
+            }
+            row[t] = -gap / delta;
+        }
+        for k in 0..q {
+            let (a, b) = (self.w.R[k * ld + k], self.w.r[k]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = libm::hypot(a, b);
+            let (c, s) = (a / h, b / h);
+            self.w.R[k * ld + k] = h;
+            self.w.r[k] = 0.0;
+            for col in k + 1..q {
+                let (x, y) = (self.w.R[col * ld + k], self.w.r[col]);
+                self.w.R[col * ld + k] = c * x + s * y;
+                self.w.r[col] = c * y - s * x;
+            }
+            let (head, tail) = self.w.Jt.split_at_mut(t * ld);
+            rotate(c, s, &mut head[k * ld..k * ld + t + 1], &mut tail[..t + 1]);
+        }
+        self.w.slot[i] = t;
+        self.w.coord_row[t] = i;
+        self.w.x[t] = 0.0;
+        self.nw = t + 1;
+        self.set_state(n + i, 0);
+        true
+    }
+
+    /// Goes on after [`Self::unfold_wrong`]: x and multipliers of the working set (negative
+    /// ones dropped), then the iteration within the warm budget of [`Self::phases`].
+    fn resume(&mut self) -> Status {
+        self.equality_solve();
+        while let Some(k) = self.most_negative_multiplier(0.0) {
+            self.drop_constraint(k);
+            self.equality_solve();
+        }
+        let est = self.cold_est.unwrap_or(2 * (self.n + self.q));
+        self.limit = self.s.max_iter.min(est + est / 2 + WARM_BUDGET);
+        let st = self.iterate();
+        self.limit = self.s.max_iter;
+        st
     }
 
     /// The main loop: add the most violated constraint until none is violated.
@@ -1236,10 +1549,33 @@ impl Kernel<'_> {
         if !h.is_nan() {
             return h;
         }
-        // |L^-1 a|^2; row j of L^-1 is zero beyond j and a beyond its support, so rows
-        // j..j+4 need a[..min(j + 4, support)] only.
         let n = self.n;
         let row = self.row(i);
+        if self.li_stale {
+            // |J'[a; 0]|^2 = a'(H_aug^-1)_xx a over the working dimension.
+            let (nw, ld) = (self.nw, self.cap);
+            let Jt = &*self.w.Jt;
+            let jr = |j: usize| &Jt[j * ld..j * ld + row.len()];
+            let quads = nw / 4;
+            let mut ss = 0.0;
+            for b in 0..quads {
+                let j = 4 * b;
+                let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
+                ss += v.iter().map(|t| t * t).sum::<f64>();
+            }
+            for j in 4 * quads..nw {
+                let v = dot(jr(j), row);
+                ss += v * v;
+            }
+            if self.soft(i) {
+                ss += 1.0 / self.rho[i];
+            }
+            let h = libm::sqrt(ss).max(f64::MIN_POSITIVE);
+            self.w.hrow[i] = h;
+            return h;
+        }
+        // |L^-1 a|^2; row j of L^-1 is zero beyond j and a beyond its support, so rows
+        // j..j+4 need a[..min(j + 4, support)] only.
         let Li = &*self.w.Li;
         let quads = n / 4;
         let mut ss = 0.0;
