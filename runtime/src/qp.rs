@@ -16,7 +16,9 @@
 //! entering constraint is the most violated one in the H^-1 metric (violation divided by
 //! sqrt(c'H^-1 c), as in DAQP), which makes the iterations independent of the units of x; a
 //! row is only re-evaluated once the path x has travelled since its last evaluation could
-//! have reached a side. A warm start that goes badly restarts cold ([`QpSolver::solve_warm`]).
+//! have reached a side, and between full passes over the rows only the few most violated
+//! at the last one are priced (partial pricing; optimality is always checked by a full
+//! pass). A warm start that goes badly restarts cold ([`QpSolver::solve_warm`]).
 //!
 //! # Soft rows
 //!

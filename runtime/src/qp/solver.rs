@@ -18,6 +18,48 @@ use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError
 /// `slot[i]` of a row without a slack coordinate.
 const NONE: usize = usize::MAX;
 
+/// Rows kept from one pricing pass to be priced first by the next ([`Kernel::most_violated`]).
+const CANDIDATES: usize = 16;
+
+/// A candidate (or bound) violated by at least this fraction of the last full pass's largest
+/// violation enters without a full pass ([`Kernel::most_violated`]).
+const PARTIAL: f64 = 0.3;
+
+/// Rows priced per call of [`Kernel::price_rows`] in a full pass.
+const PRICE_CHUNK: usize = 64;
+
+/// The most violated rows of a pass, by decreasing violation.
+struct Top {
+    id: [usize; CANDIDATES],
+    viol: [f64; CANDIDATES],
+    len: usize,
+}
+
+impl Top {
+    fn new() -> Self {
+        Top {
+            id: [0; CANDIDATES],
+            viol: [0.0; CANDIDATES],
+            len: 0,
+        }
+    }
+
+    fn insert(&mut self, i: usize, viol: f64) {
+        if self.len == CANDIDATES && viol <= self.viol[CANDIDATES - 1] {
+            return;
+        }
+        let mut k = self.len.min(CANDIDATES - 1);
+        while k > 0 && self.viol[k - 1] < viol {
+            self.id[k] = self.id[k - 1];
+            self.viol[k] = self.viol[k - 1];
+            k -= 1;
+        }
+        self.id[k] = i;
+        self.viol[k] = viol;
+        self.len = (self.len + 1).min(CANDIDATES);
+    }
+}
+
 /// Working-set changes a warm start may take beyond 1.5 times the cost estimate of a cold
 /// start before the solve restarts cold.
 const WARM_BUDGET: usize = 10;
@@ -367,6 +409,10 @@ impl<S: Storage> QpSolver<S> {
             rho: data.rho,
             row_len: data.row_len,
             w,
+            cand: [0; CANDIDATES],
+            ncand: 0,
+            full_best: f64::INFINITY,
+            hlam: f64::INFINITY,
         };
         let status = k.solve(q_warm);
         self.q = k.q;
@@ -426,6 +472,13 @@ struct Kernel<'a> {
     rho: &'a [f64],
     row_len: &'a [usize],
     w: Work<'a>,
+    /// Rows most violated at the last pricing pass (`cand[..ncand]`).
+    cand: [usize; CANDIDATES],
+    ncand: usize,
+    /// The largest violation found by the last full pricing pass.
+    full_best: f64,
+    /// Bound on the largest eigenvalue of the factored Hessian ([`Kernel::hessian_bound`]).
+    hlam: f64,
 }
 
 /// A sum of squares below 1e38 bounds every entry below 1e19 (finite in the sense of
@@ -545,6 +598,8 @@ impl Kernel<'_> {
     fn reset_path(&mut self) {
         self.path = 0.0;
         self.hpath = 0.0;
+        self.ncand = 0;
+        self.full_best = f64::INFINITY;
         self.w.rthr_h.fill(f64::NEG_INFINITY);
         for i in 0..self.m {
             let (lo, hi) = (self.l[i], self.u[i]);
@@ -873,8 +928,11 @@ impl Kernel<'_> {
         }
         match factor {
             Factor::Ok => {
-                for j in 0..n {
-                    self.w.Li[j * n..(j + 1) * n].copy_from_slice(&self.w.Jt[j * ld..j * ld + n]);
+                // L^-T (the transpose of Jt = L^-1) for Self::hnorm_row.
+                for k in 0..n {
+                    for j in 0..n {
+                        self.w.Li[k * n + j] = self.w.Jt[j * ld + k];
+                    }
                 }
             }
             Factor::NotConvex => {
@@ -1016,6 +1074,7 @@ impl Kernel<'_> {
         let n = self.n;
         let mut refined = false;
         self.reset_path();
+        self.hlam = self.hessian_bound();
         loop {
             let found = self.most_violated();
             if let Some((usize::MAX, _)) = found {
@@ -1045,17 +1104,19 @@ impl Kernel<'_> {
             if p >= n && self.soft(p - n) && !self.ensure_slot(p - n) {
                 return Status::CapacityExceeded;
             }
-            let nw = self.nw;
+            let (nw, ld) = (self.nw, self.cap);
             let mut u_p = 0.0;
+            // d = J'n_p, z = J2 d2 (the primal direction) and |d|^2, |d2|^2; after a drop
+            // they are updated, not recomputed ([`Self::drop_rotating`]).
+            let dn = self.normal_in_j(p, side);
+            let mut zn = self.primal_direction();
             loop {
                 if self.iter >= self.limit {
                     return Status::MaxIterations;
                 }
                 self.iter += 1;
-                let dn = self.normal_in_j(p, side);
                 let q = self.q;
-                // z = J2 d2 (the primal direction), r = R^-1 d1 (the dual direction).
-                let zn = self.primal_direction();
+                // r = R^-1 d1 (the dual direction).
                 self.back_substitute_d();
                 let rmax = self.w.r[..q].iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 let rtol = self.s.dual_tol * rmax.max(1.0);
@@ -1105,7 +1166,16 @@ impl Kernel<'_> {
                     break;
                 }
                 self.w.uact[kdrop] = 0.0;
-                self.drop_constraint(kdrop);
+                self.drop_rotating(kdrop, true);
+                // J2 gained the column q - 1 (rows q.. of Jt and entries q.. of d are
+                // untouched by the rotations).
+                let dq = self.w.d[q - 1];
+                axpy(
+                    dq,
+                    &self.w.Jt[(q - 1) * ld..(q - 1) * ld + nw],
+                    &mut self.w.z[..nw],
+                );
+                zn += dq * dq;
             }
         }
     }
@@ -1115,6 +1185,12 @@ impl Kernel<'_> {
     /// of [`Settings::primal_tol`]; among those, the largest violation in the H^-1 metric
     /// (divided by `sqrt(c'H^-1 c)`, the scale of the dual step) is taken, as in DAQP: it
     /// needs markedly fewer working-set changes than the Euclidean measure.
+    ///
+    /// Partial pricing: the bounds and the [`CANDIDATES`] rows most violated at the last
+    /// full pass are priced first; if the best of them is violated by at least [`PARTIAL`]
+    /// times that pass's largest violation it enters, else all rows are priced (rows the
+    /// path thresholds exclude are skipped). None, optimality, only ever comes from a full
+    /// pass.
     fn most_violated(&mut self) -> Option<(usize, i8)> {
         let n = self.n;
         let tol = self.s.primal_tol;
@@ -1147,26 +1223,91 @@ impl Kernel<'_> {
             self.reset_path();
         }
         let (path, hpath) = (self.path, self.hpath);
+        let mut top = Top::new();
+        // The rows most violated at the last full pass first. Their best violation b (or a
+        // bound's) also bounds the full pass: a row whose H-metric margin plus the H path
+        // since then is at most b cannot beat it.
+        let mut cand = [0usize; CANDIDATES];
+        let mut nc = 0;
+        for &i in &self.cand[..self.ncand] {
+            if self.w.rstate[i] == 0 && self.w.rthr[i] <= path {
+                cand[nc] = i;
+                nc += 1;
+            }
+        }
+        if !self.price_rows(&cand[..nc], &mut best, &mut arg, &mut top) {
+            return Some((usize::MAX, 0));
+        }
+        if best > 0.0 && best >= PARTIAL * self.full_best {
+            // Partial pricing: a candidate (or bound) still violated by a good part of the
+            // last full pass's best enters without a pass over all rows; the other
+            // candidates stay.
+            let entering = arg.map_or(usize::MAX, |a| a.0);
+            let mut k = 0;
+            for &i in &cand[..nc] {
+                if n + i != entering {
+                    self.cand[k] = i;
+                    k += 1;
+                }
+            }
+            self.ncand = k;
+            return arg;
+        }
         // Rows that may be violated by both bounds (the thresholds are never NaN: set from
-        // finite values only), then their values, four rows per pass over x.
+        // finite values only), then their values, four rows per pass over x. The candidates
+        // just priced are left out (their thresholds set aside meanwhile).
+        let mut saved = [0.0f64; CANDIDATES];
+        for (sv, &i) in saved.iter_mut().zip(&cand[..nc]) {
+            *sv = self.w.rthr[i];
+            self.w.rthr[i] = f64::INFINITY;
+        }
+        let lim = hpath - best;
         // Branch-free compaction (nd <= i: the slot written is always in range).
         let mut nd = 0;
         let due = &mut *self.w.due;
         for (i, (&t, &th)) in self.w.rthr.iter().zip(self.w.rthr_h.iter()).enumerate() {
             due[nd] = i;
-            nd += usize::from((t <= path) & (th <= hpath));
+            nd += usize::from((t <= path) & (th <= lim));
+        }
+        for (&sv, &i) in saved.iter().zip(&cand[..nc]) {
+            self.w.rthr[i] = sv;
         }
         let mut k = 0;
         while k < nd {
-            let mut idx = [0usize; 4];
-            let take = (nd - k).min(4);
+            let take = (nd - k).min(PRICE_CHUNK);
+            let mut idx = [0usize; PRICE_CHUNK];
             idx[..take].copy_from_slice(&self.w.due[k..k + take]);
-            for j in take..4 {
-                idx[j] = idx[0];
+            if !self.price_rows(&idx[..take], &mut best, &mut arg, &mut top) {
+                return Some((usize::MAX, 0));
             }
+            k += take;
+        }
+        self.cand[..top.len].copy_from_slice(&top.id[..top.len]);
+        self.ncand = top.len;
+        self.full_best = best;
+        arg
+    }
+
+    /// Evaluates rows `idx` (four per pass over x): their thresholds, the best violation in
+    /// the H^-1 metric (`best`, `arg`) and the list of the most violated (`top`). False if a
+    /// row value is not finite.
+    fn price_rows(
+        &mut self,
+        idx: &[usize],
+        best: &mut f64,
+        arg: &mut Option<(usize, i8)>,
+        top: &mut Top,
+    ) -> bool {
+        let n = self.n;
+        let tol = self.s.primal_tol;
+        let (path, hpath) = (self.path, self.hpath);
+        for group in idx.chunks(4) {
+            let take = group.len();
+            let mut quad = [group[0]; 4];
+            quad[..take].copy_from_slice(group);
             let vals = {
                 // Four supports: the common prefix in one pass, then each row's tail.
-                let rows = idx.map(|i| self.row(i));
+                let rows = quad.map(|i| self.row(i));
                 let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
                 let x = &self.w.x[..n];
                 let mut v = dot4(rows, &x[..common]);
@@ -1175,32 +1316,34 @@ impl Kernel<'_> {
                 }
                 v
             };
-            for (&i, &ax) in idx[..take].iter().zip(&vals) {
+            for (&i, &ax) in group.iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
                 if !v.is_finite() {
-                    return Some((usize::MAX, 0));
+                    return false;
                 }
                 let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
                 let mut margin = f64::INFINITY;
+                // (Violation, side): at most one side is violated as lo <= hi.
+                let mut viol = (0.0, 0);
                 if finite(lo) {
                     margin = v - lo;
                     if lo - v > tol * nrm.max(lo.abs()) {
-                        let viol = (lo - v) / self.hnorm_row(i);
-                        if viol > best {
-                            best = viol;
-                            arg = Some((n + i, 1));
-                        }
+                        viol = (lo - v, 1);
                     }
                 }
                 if finite(hi) {
                     margin = margin.min(hi - v);
                     if v - hi > tol * nrm.max(hi.abs()) {
-                        let viol = (v - hi) / self.hnorm_row(i);
-                        if viol > best {
-                            best = viol;
-                            arg = Some((n + i, -1));
-                        }
+                        viol = (v - hi, -1);
+                    }
+                }
+                if viol.1 != 0 && self.may_beat(i, viol.0, *best) {
+                    let scaled = viol.0 / self.hnorm_row(i);
+                    top.insert(i, scaled);
+                    if scaled > *best {
+                        *best = scaled;
+                        *arg = Some((n + i, viol.1));
                     }
                 }
                 self.w.rthr[i] = path + margin / nrm;
@@ -1209,9 +1352,64 @@ impl Kernel<'_> {
                     self.w.rthr_h[i] = hpath + margin / h;
                 }
             }
-            k += take;
         }
-        arg
+        true
+    }
+
+    /// Whether row i, violated by e, may be more violated in the H^-1 metric than `best`:
+    /// true if its H^-1 length is known (cached), else if e over a lower bound of that length
+    /// exceeds best, so that rows that cannot win need no length. With D = diag(H)^-1/2 (of
+    /// the factored Hessian), a'H^-1 a = (Da)'(DHD)^-1 (Da) >= |Da|^2 / lambda_max(DHD)
+    /// ([`Self::hessian_bound`]; the slack adds 1/rho): unchanged by a change of units of x,
+    /// as the choice of the entering row is.
+    fn may_beat(&self, i: usize, e: f64, best: f64) -> bool {
+        if !self.w.hrow[i].is_nan() || best <= 0.0 {
+            return true;
+        }
+        let row = self.row(i);
+        let scaled = row
+            .iter()
+            .zip(self.w.zb.iter())
+            .fold(0.0, |acc, (a, dj)| acc + (a * dj) * (a * dj));
+        let slack = if self.soft(i) { 1.0 / self.rho[i] } else { 0.0 };
+        let low = libm::sqrt(scaled / self.hlam + slack);
+        e > best * low
+    }
+
+    /// Bound on the largest eigenvalue of DHD, D = diag(H)^-1/2, for the factored Hessian
+    /// (H or the folded Hf, plus the proximal weight) from Gershgorin's row sums of its lower
+    /// triangle; leaves D in zb (the bound duals, written only when the solve ends) for
+    /// [`Self::may_beat`]. Infinite (no row is skipped) if the diagonal is not positive.
+    fn hessian_bound(&mut self) -> f64 {
+        let n = self.n;
+        let H: &[f64] = if self.nfold > 0 { self.w.Hf } else { self.H };
+        let (dg, acc) = (&mut *self.w.zb, &mut self.w.r[..n]);
+        for (j, dj) in dg.iter_mut().enumerate() {
+            *dj = 1.0 / libm::sqrt(H[j * n + j] + self.prox);
+        }
+        if !dg.iter().all(|v| v.is_finite() && *v > 0.0) {
+            dg.fill(0.0);
+            return f64::INFINITY;
+        }
+        acc.fill(0.0);
+        for i in 0..n {
+            let row = &H[i * n..i * n + i];
+            let di = dg[i];
+            let mut s = 0.0;
+            for ((aj, &h), &dj) in acc.iter_mut().zip(row).zip(dg.iter()) {
+                let v = h.abs() * di * dj;
+                *aj += v;
+                s += v;
+            }
+            acc[i] += s + 1.0;
+        }
+        let g = acc.iter().fold(0.0f64, |a, &v| a.max(v));
+        // Rounding of the sums: a slightly larger bound only weakens the test.
+        if g.is_finite() {
+            g * (1.0 + 1e-12)
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// sqrt(e_j'H^-1 e_j) = |J'e_j| (J J' = H^-1 whatever the working set), cached per solve.
@@ -1236,25 +1434,33 @@ impl Kernel<'_> {
         if !h.is_nan() {
             return h;
         }
-        // |L^-1 a|^2; row j of L^-1 is zero beyond j and a beyond its support, so rows
-        // j..j+4 need a[..min(j + 4, support)] only.
+        // |L^-1 a|^2 with L^-1 a = sum_k a_k (column k of L^-1), over the support of a.
+        // Li holds L^-T: its row k is column k of L^-1, zero before k, so four columns from
+        // k on per pass over y.
         let n = self.n;
-        let row = self.row(i);
-        let Li = &*self.w.Li;
-        let quads = n / 4;
-        let mut ss = 0.0;
+        let (A, Li) = (self.A, &*self.w.Li);
+        let row = &A[i * n..i * n + self.row_len[i].min(n)];
+        let y = &mut self.w.r[..n];
+        y.fill(0.0);
+        let quads = row.len() / 4;
         for b in 0..quads {
-            let j = 4 * b;
-            let len = (j + 4).min(row.len());
-            let r = |k: usize| &Li[(j + k) * n..(j + k) * n + len];
-            let v = dot4([r(0), r(1), r(2), r(3)], &row[..len]);
-            ss += v.iter().map(|t| t * t).sum::<f64>();
+            let k = 4 * b;
+            let c = [row[k], row[k + 1], row[k + 2], row[k + 3]];
+            let col = |t: usize| &Li[(k + t) * n + k..(k + t + 1) * n];
+            let cols = y[k..]
+                .iter_mut()
+                .zip(col(0))
+                .zip(col(1))
+                .zip(col(2))
+                .zip(col(3));
+            for ((((yj, a), b), e), d) in cols {
+                *yj += (c[0] * a + c[1] * b) + (c[2] * e + c[3] * d);
+            }
         }
-        for j in 4 * quads..n {
-            let len = (j + 1).min(row.len());
-            let v = dot(&Li[j * n..j * n + len], &row[..len]);
-            ss += v * v;
+        for (k, &ak) in row.iter().enumerate().skip(4 * quads) {
+            axpy(ak, &Li[k * n + k..(k + 1) * n], &mut y[k..]);
         }
+        let mut ss = dot(y, y);
         if self.soft(i) {
             ss += 1.0 / self.rho[i];
         }
@@ -1370,6 +1576,12 @@ impl Kernel<'_> {
 
     /// Removes working member k and restores the triangular R by rotations.
     fn drop_constraint(&mut self, k: usize) {
+        self.drop_rotating(k, false);
+    }
+
+    /// [`Self::drop_constraint`]; with `with_d` the rotations of the rows of Jt are applied
+    /// to d as well, which then stays J'n for the same normal n.
+    fn drop_rotating(&mut self, k: usize, with_d: bool) {
         let (nw, ld, q) = (self.nw, self.cap, self.q);
         if k >= q {
             return;
@@ -1401,6 +1613,11 @@ impl Kernel<'_> {
             }
             let (r0, r1) = two_rows(self.w.Jt, ld, j);
             rotate(cs, sn, &mut r0[..nw], &mut r1[..nw]);
+            if with_d {
+                let (x, y) = (self.w.d[j], self.w.d[j + 1]);
+                self.w.d[j] = cs * x + sn * y;
+                self.w.d[j + 1] = cs * y - sn * x;
+            }
         }
         self.q = q - 1;
         self.w.uact[q - 1] = 0.0;
