@@ -108,7 +108,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 38] = [
+            let checks: [(&'static str, usize, usize); 41] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -147,6 +147,9 @@ impl<S: Storage> QpSolver<S> {
                 ("hbound", w.hbound.len(), n),
                 ("hrow", w.hrow.len(), m),
                 ("rthr_h", w.rthr_h.len(), m),
+                ("rinv", w.rinv.len(), m),
+                ("hlow", w.hlow.len(), m),
+                ("dscale", w.dscale.len(), n),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -477,7 +480,7 @@ struct Kernel<'a> {
     ncand: usize,
     /// The largest violation found by the last full pricing pass.
     full_best: f64,
-    /// Bound on the largest eigenvalue of the factored Hessian ([`Kernel::hessian_bound`]).
+    /// Bound on the largest eigenvalue of the scaled Hessian ([`Kernel::prepare_pricing`]).
     hlam: f64,
 }
 
@@ -1074,7 +1077,7 @@ impl Kernel<'_> {
         let n = self.n;
         let mut refined = false;
         self.reset_path();
-        self.hlam = self.hessian_bound();
+        self.prepare_pricing();
         loop {
             let found = self.most_violated();
             if let Some((usize::MAX, _)) = found {
@@ -1339,17 +1342,17 @@ impl Kernel<'_> {
                     }
                 }
                 if viol.1 != 0 && self.may_beat(i, viol.0, *best) {
-                    let scaled = viol.0 / self.hnorm_row(i);
+                    let scaled = viol.0 * self.hnorm_row_inv(i);
                     top.insert(i, scaled);
                     if scaled > *best {
                         *best = scaled;
                         *arg = Some((n + i, viol.1));
                     }
                 }
-                self.w.rthr[i] = path + margin / nrm;
-                let h = self.w.hrow[i];
-                if !h.is_nan() {
-                    self.w.rthr_h[i] = hpath + margin / h;
+                self.w.rthr[i] = path + margin * self.w.rinv[i];
+                let hinv = self.w.hrow[i];
+                if !hinv.is_nan() {
+                    self.w.rthr_h[i] = hpath + margin * hinv;
                 }
             }
         }
@@ -1360,36 +1363,56 @@ impl Kernel<'_> {
     /// true if its H^-1 length is known (cached), else if e over a lower bound of that length
     /// exceeds best, so that rows that cannot win need no length. With D = diag(H)^-1/2 (of
     /// the factored Hessian), a'H^-1 a = (Da)'(DHD)^-1 (Da) >= |Da|^2 / lambda_max(DHD)
-    /// ([`Self::hessian_bound`]; the slack adds 1/rho): unchanged by a change of units of x,
-    /// as the choice of the entering row is.
-    fn may_beat(&self, i: usize, e: f64, best: f64) -> bool {
+    /// ([`Self::prepare_pricing`]; the slack adds 1/rho): unchanged by a change of units of
+    /// x, as the choice of the entering row is. The bound is cached per iteration phase.
+    fn may_beat(&mut self, i: usize, e: f64, best: f64) -> bool {
         if !self.w.hrow[i].is_nan() || best <= 0.0 {
             return true;
         }
-        let row = self.row(i);
-        let scaled = row
-            .iter()
-            .zip(self.w.zb.iter())
-            .fold(0.0, |acc, (a, dj)| acc + (a * dj) * (a * dj));
-        let slack = if self.soft(i) { 1.0 / self.rho[i] } else { 0.0 };
-        let low = libm::sqrt(scaled / self.hlam + slack);
+        let mut low = self.w.hlow[i];
+        if low.is_nan() {
+            let n = self.n;
+            let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+            let mut acc = [0.0f64; 4];
+            let dg = &self.w.dscale[..row.len()];
+            let (rc, dc) = (row.chunks_exact(4), dg.chunks_exact(4));
+            let (rr, dr) = (rc.remainder(), dc.remainder());
+            for (a, d) in rc.zip(dc) {
+                for k in 0..4 {
+                    let v = a[k] * d[k];
+                    acc[k] += v * v;
+                }
+            }
+            let mut ss = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+            for (a, d) in rr.iter().zip(dr) {
+                ss += (a * d) * (a * d);
+            }
+            let slack = if self.soft(i) { 1.0 / self.rho[i] } else { 0.0 };
+            low = libm::sqrt(ss / self.hlam + slack);
+            self.w.hlow[i] = low;
+        }
         e > best * low
     }
 
-    /// Bound on the largest eigenvalue of DHD, D = diag(H)^-1/2, for the factored Hessian
-    /// (H or the folded Hf, plus the proximal weight) from Gershgorin's row sums of its lower
-    /// triangle; leaves D in zb (the bound duals, written only when the solve ends) for
-    /// [`Self::may_beat`]. Infinite (no row is skipped) if the diagonal is not positive.
-    fn hessian_bound(&mut self) -> f64 {
+    /// Per iteration phase: 1/|a_i| (rinv), the scaling D = diag(H)^-1/2 (dscale) of the
+    /// factored Hessian (H or the folded Hf, plus the proximal weight) and a bound on the
+    /// largest eigenvalue of DHD (hlam, from Gershgorin's row sums of its lower triangle;
+    /// infinite, no row skipped, if the diagonal is not positive) for [`Self::may_beat`].
+    fn prepare_pricing(&mut self) {
         let n = self.n;
+        for (ri, &nrm) in self.w.rinv.iter_mut().zip(self.w.rnorm.iter()) {
+            *ri = if nrm > 0.0 { 1.0 / nrm } else { 0.0 };
+        }
+        self.w.hlow.fill(f64::NAN);
         let H: &[f64] = if self.nfold > 0 { self.w.Hf } else { self.H };
-        let (dg, acc) = (&mut *self.w.zb, &mut self.w.r[..n]);
+        let (dg, acc) = (&mut *self.w.dscale, &mut self.w.r[..n]);
         for (j, dj) in dg.iter_mut().enumerate() {
             *dj = 1.0 / libm::sqrt(H[j * n + j] + self.prox);
         }
         if !dg.iter().all(|v| v.is_finite() && *v > 0.0) {
             dg.fill(0.0);
-            return f64::INFINITY;
+            self.hlam = f64::INFINITY;
+            return;
         }
         acc.fill(0.0);
         for i in 0..n {
@@ -1405,11 +1428,11 @@ impl Kernel<'_> {
         }
         let g = acc.iter().fold(0.0f64, |a, &v| a.max(v));
         // Rounding of the sums: a slightly larger bound only weakens the test.
-        if g.is_finite() {
+        self.hlam = if g.is_finite() {
             g * (1.0 + 1e-12)
         } else {
             f64::INFINITY
-        }
+        };
     }
 
     /// sqrt(e_j'H^-1 e_j) = |J'e_j| (J J' = H^-1 whatever the working set), cached per solve.
@@ -1427,12 +1450,12 @@ impl Kernel<'_> {
         h
     }
 
-    /// sqrt(a_i'H^-1 a_i + 1/rho_i) (the H_aug^-1 length of the augmented normal; no 1/rho
-    /// for a hard row) from the copy of L^-1, cached per solve.
-    fn hnorm_row(&mut self, i: usize) -> f64 {
-        let h = self.w.hrow[i];
-        if !h.is_nan() {
-            return h;
+    /// 1 / sqrt(a_i'H^-1 a_i + 1/rho_i) (the inverse H_aug^-1 length of the augmented normal;
+    /// no 1/rho for a hard row) from L^-T, cached per solve in hrow.
+    fn hnorm_row_inv(&mut self, i: usize) -> f64 {
+        let hinv = self.w.hrow[i];
+        if !hinv.is_nan() {
+            return hinv;
         }
         // |L^-1 a|^2 with L^-1 a = sum_k a_k (column k of L^-1), over the support of a.
         // Li holds L^-T: its row k is column k of L^-1, zero before k, so four columns from
@@ -1464,9 +1487,9 @@ impl Kernel<'_> {
         if self.soft(i) {
             ss += 1.0 / self.rho[i];
         }
-        let h = libm::sqrt(ss).max(f64::MIN_POSITIVE);
-        self.w.hrow[i] = h;
-        h
+        let hinv = 1.0 / libm::sqrt(ss).max(f64::MIN_POSITIVE);
+        self.w.hrow[i] = hinv;
+        hinv
     }
 
     /// d = J' (s c) for constraint c (a soft row's normal is [a_i; -1 at its coordinate],

@@ -38,8 +38,9 @@ pub struct QpDataRef<'a> {
 
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li, Hf N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
-/// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow, fold m). Li holds L'
-/// while H is factored, then L^-T (the transpose of L^-1); Hf the Hessian with folded soft rows.
+/// bstate, hbound, dscale n; rnorm, rinv, rthr, rthr_h, y, rstate, slot, sl, due, hrow, hlow,
+/// fold m). Li holds L' while H is factored, then L^-T (the transpose of L^-1); hrow the
+/// inverse H^-1 lengths of the rows (NaN until needed); Hf the Hessian with folded soft rows.
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
@@ -71,6 +72,9 @@ pub struct Work<'a> {
     pub(crate) hbound: &'a mut [f64],
     pub(crate) hrow: &'a mut [f64],
     pub(crate) rthr_h: &'a mut [f64],
+    pub(crate) rinv: &'a mut [f64],
+    pub(crate) hlow: &'a mut [f64],
+    pub(crate) dscale: &'a mut [f64],
 }
 
 /// Read-only results kept in the workspace.
@@ -150,6 +154,9 @@ macro_rules! parts_impl {
                     hbound: &mut self.hbound[..],
                     hrow: &mut self.hrow[..],
                     rthr_h: &mut self.rthr_h[..],
+                    rinv: &mut self.rinv[..],
+                    hlow: &mut self.hlow[..],
+                    dscale: &mut self.dscale[..],
                 },
             )
         }
@@ -190,7 +197,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (3 N^2 + 2 W^2 + N M + 12 M + 4 N + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (3 N^2 + 2 W^2 + N M + 14 M + 5 N + 10 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
@@ -232,6 +239,9 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     hbound: [f64; N],
     hrow: [f64; M],
     rthr_h: [f64; M],
+    rinv: [f64; M],
+    hlow: [f64; M],
+    dscale: [f64; N],
 }
 
 impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
@@ -276,6 +286,9 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             hbound: [0.0; N],
             hrow: [0.0; M],
             rthr_h: [0.0; M],
+            rinv: [0.0; M],
+            hlow: [0.0; M],
+            dscale: [0.0; N],
         }
     }
 }
@@ -363,6 +376,9 @@ mod vec_storage {
         hbound: Vec<f64>,
         hrow: Vec<f64>,
         rthr_h: Vec<f64>,
+        rinv: Vec<f64>,
+        hlow: Vec<f64>,
+        dscale: Vec<f64>,
     }
 
     impl VecStorage {
@@ -417,6 +433,9 @@ mod vec_storage {
                 hbound: vec![0.0; n],
                 hrow: vec![0.0; m],
                 rthr_h: vec![0.0; m],
+                rinv: vec![0.0; m],
+                hlow: vec![0.0; m],
+                dscale: vec![0.0; n],
             }
         }
     }
