@@ -23,7 +23,7 @@ const CANDIDATES: usize = 16;
 
 /// A candidate (or bound) violated by at least this fraction of the last full pass's largest
 /// violation enters without a full pass ([`Kernel::most_violated`]).
-const PARTIAL: f64 = 0.3;
+const PARTIAL: f64 = 0.5;
 
 /// Rows priced per call of [`Kernel::price_rows`] in a full pass.
 const PRICE_CHUNK: usize = 64;
