@@ -131,6 +131,16 @@ pub(crate) fn cholesky_inverse(
     tmp: &mut [f64],
     pivot_tol: f64,
 ) -> Factor {
+    let factor = cholesky(H, shift, n, U, pivot_tol);
+    if factor == Factor::Ok {
+        invert_factor(U, n, ld, out, tmp);
+    }
+    factor
+}
+
+/// H + shift I = LL': L' into `U` (n x n row-major upper triangle; below the diagonal U is
+/// neither written nor read), reading the lower triangle of H.
+pub(crate) fn cholesky(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
     // Right-looking Cholesky on U = L' (row-major upper triangle; below its diagonal U is
     // neither written nor read): every update is a contiguous row operation. Panels of four
@@ -220,6 +230,13 @@ pub(crate) fn cholesky_inverse(
         }
         k += kb;
     }
+    Factor::Ok
+}
+
+/// L^-1 into `out` (row-major with row stride `ld >= n`, lower triangle; columns i+1..n of
+/// row i zeroed) from L' in `U` ([`cholesky`]), whose first two rows are scratch afterwards;
+/// `tmp` has length n.
+pub(crate) fn invert_factor(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], tmp: &mut [f64]) {
     // L = U' into out.
     for i in 0..n {
         let row = &mut out[i * ld..i * ld + n];
@@ -309,7 +326,28 @@ pub(crate) fn cholesky_inverse(
         row_i[i] = inv;
         i += 1;
     }
-    Factor::Ok
+}
+
+/// y = L^-1 y in place, with L' in `U` (n x n, [`cholesky`]); the leading zeros of y are
+/// skipped.
+pub(crate) fn forward_solve(U: &[f64], n: usize, y: &mut [f64]) {
+    let first = y[..n].iter().position(|v| *v != 0.0).unwrap_or(n);
+    for j in first..n {
+        let row = &U[j * n..(j + 1) * n];
+        let yj = y[j] / row[j];
+        y[j] = yj;
+        if yj != 0.0 {
+            axpy(-yj, &row[j + 1..n], &mut y[j + 1..n]);
+        }
+    }
+}
+
+/// y = L^-T y in place, with L' in `U` (n x n, [`cholesky`]).
+pub(crate) fn back_solve(U: &[f64], n: usize, y: &mut [f64]) {
+    for j in (0..n).rev() {
+        let row = &U[j * n..(j + 1) * n];
+        y[j] = (y[j] - dot(&row[j + 1..n], &y[j + 1..n])) / row[j];
+    }
 }
 
 #[cfg(test)]

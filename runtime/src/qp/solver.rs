@@ -11,7 +11,10 @@
 //! `coord_row` the inverse). Jt and R have row stride W (the capacity); only the leading
 //! `nw` columns of Jt and entries of x, d, z are live.
 
-use super::linalg::{Factor, axpy, cholesky_inverse, combine_rows, dot, dot4, rotate, two_rows};
+use super::linalg::{
+    Factor, axpy, back_solve, cholesky, cholesky_inverse, combine_rows, dot, dot4, forward_solve,
+    invert_factor, rotate, two_rows,
+};
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
 
@@ -353,6 +356,7 @@ impl<S: Storage> QpSolver<S> {
             usable: 0,
             nfold: 0,
             restarted: false,
+            deferred: false,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -405,6 +409,9 @@ struct Kernel<'a> {
     nfold: usize,
     /// The warm start was abandoned for a cold one.
     restarted: bool,
+    /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
+    /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
+    deferred: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -468,6 +475,19 @@ fn working_set_solve(
     for k in 0..q {
         d[k] += dot(&Jt[k * ld..k * ld + len], lin);
     }
+}
+
+/// g = (I - tau v v') g over entries k..len, with v = e_k + col[k+1..] (the layout of
+/// [`Kernel::add_deferred`]; `col` as long as g).
+#[inline]
+fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
+    if tau == 0.0 {
+        return;
+    }
+    let len = g.len();
+    let s = tau * (g[k] + dot(&col[k + 1..len], &g[k + 1..len]));
+    g[k] -= s;
+    axpy(-s, &col[k + 1..len], &mut g[k + 1..len]);
 }
 
 impl Kernel<'_> {
@@ -793,7 +813,7 @@ impl Kernel<'_> {
         zero_row: Option<Active>,
     ) -> Result<Status, Status> {
         let n = self.n;
-        self.start(q_warm, fold)?;
+        let accepted = self.start(q_warm, fold)?;
         if let Some(a) = zero_row {
             self.finish_duals();
             return Err(Status::PrimalInfeasible { blocking: a });
@@ -803,7 +823,9 @@ impl Kernel<'_> {
         // than half of its usable members survive the multiplier check, or the repair takes
         // more changes than 1.5 times a cold start's estimate ([`QpSolver::cold_iterations`]
         // of the last cold run, else 2 (n + members)) plus 10, the solve restarts cold.
-        let status = if q_warm > 0 {
+        let status = if accepted {
+            Status::Solved
+        } else if q_warm > 0 {
             let kept = self.q - self.equalities + self.nfold;
             let mut st = Status::MaxIterations;
             if 2 * kept >= self.usable {
@@ -834,7 +856,13 @@ impl Kernel<'_> {
     /// members of warm_id[..q_warm]), with x and multipliers of that set and negative
     /// multipliers dropped. With `fold`, the soft warm members are folded into the Hessian
     /// instead ([`Self::fold_warm`]) unless the folded Hessian does not factorize.
-    fn start(&mut self, q_warm: usize, fold: bool) -> Result<(), Status> {
+    ///
+    /// Without folded rows a warm set is first built without J ([`Self::add_deferred`]): if
+    /// its multipliers are >= 0, no constraint is violated and the set keeps enough of its
+    /// members, it is the solution (returns true: J, L^-1 and the iteration are not needed,
+    /// which is what a tick without a working-set change costs); else J is formed
+    /// ([`Self::materialize`]) and the solve goes on as from any start.
+    fn start(&mut self, q_warm: usize, fold: bool) -> Result<bool, Status> {
         let (n, m) = (self.n, self.m);
         self.q = 0;
         self.nw = n;
@@ -847,6 +875,7 @@ impl Kernel<'_> {
         self.w.hrow.fill(f64::NAN);
         self.prox = 0.0;
         self.nfold = 0;
+        self.deferred = false;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
         if fold && self.fold_warm(q_warm) {
@@ -861,7 +890,14 @@ impl Kernel<'_> {
             }
         }
         if self.nfold == 0 {
-            factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
+            factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
+            if factor == Factor::Ok {
+                if q_warm > 0 {
+                    self.deferred = true;
+                } else {
+                    invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
+                }
+            }
         }
         if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
             self.prox = self.s.prox;
@@ -872,6 +908,7 @@ impl Kernel<'_> {
             );
         }
         match factor {
+            Factor::Ok if self.deferred => {}
             Factor::Ok => {
                 for j in 0..n {
                     self.w.Li[j * n..(j + 1) * n].copy_from_slice(&self.w.Jt[j * ld..j * ld + n]);
@@ -888,8 +925,9 @@ impl Kernel<'_> {
         }
         // Equalities first, then the warm members; dependent ones are skipped.
         for c in 0..n + m {
-            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_member(c, 1)
             {
+                self.materialize();
                 self.equality_solve();
                 self.finish_duals();
                 return Err(Status::CapacityExceeded);
@@ -907,15 +945,236 @@ impl Kernel<'_> {
             if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
                 self.usable += 1;
                 // Out of capacity, a warm member is only a hint: skip it.
-                self.add_forced(c, if side > 0 { 1 } else { -1 });
+                self.add_member(c, if side > 0 { 1 } else { -1 });
             }
         }
-        self.equality_solve();
+        if self.deferred {
+            self.deferred_solve();
+            let kept = self.q - self.equalities;
+            if 2 * kept >= self.usable
+                && self.most_negative_multiplier(0.0).is_none()
+                && self.violation_free()
+            {
+                return Ok(true);
+            }
+            self.materialize();
+        } else {
+            self.equality_solve();
+        }
         while let Some(k) = self.most_negative_multiplier(0.0) {
             self.drop_constraint(k);
             self.equality_solve();
         }
-        Ok(())
+        Ok(false)
+    }
+
+    /// [`Self::add_forced`], without J while the start is deferred (forming J first if the
+    /// member needs a coordinate beyond the capacity).
+    fn add_member(&mut self, c: usize, side: i8) -> bool {
+        if self.deferred && self.add_deferred(c, side) {
+            return true;
+        }
+        self.materialize();
+        self.add_forced(c, side)
+    }
+
+    /// [`Self::add_forced`] with J kept as J0 H_0 .. H_{q-1}: J0 = blockdiag(L^-T, the
+    /// slacks' 1/sqrt(rho)) and H_k = I - tau_k v_k v_k' the reflection that added member k
+    /// (v_k = e_k + R[k][k+1..nw] below the diagonal of R's column k, tau_k = z[k]). d = J'n
+    /// is L^-1 a and the reflections in turn (no pass over J); the same d, dependency test and
+    /// R column as [`Self::add_forced`]. False (nothing done) if a new slack coordinate would
+    /// exceed the capacity.
+    fn add_deferred(&mut self, c: usize, side: i8) -> bool {
+        let (n, ld) = (self.n, self.cap);
+        if c >= n && self.soft(c - n) && self.w.slot[c - n] == NONE {
+            let t = self.nw;
+            if t >= ld {
+                return false;
+            }
+            // The reflections so far leave the new coordinate alone.
+            for k in 0..self.q {
+                self.w.R[k * ld + t] = 0.0;
+            }
+            self.w.x[t] = 0.0;
+            self.w.slot[c - n] = t;
+            self.w.coord_row[t] = c - n;
+            self.nw = t + 1;
+        }
+        let (q, nw) = (self.q, self.nw);
+        if q >= nw {
+            return true;
+        }
+        let s = f64::from(side);
+        let d = &mut self.w.d[..nw];
+        d.fill(0.0);
+        if c < n {
+            d[c] = s;
+        } else {
+            let i = c - n;
+            let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+            for (dj, a) in d.iter_mut().zip(row) {
+                *dj = s * a;
+            }
+        }
+        forward_solve(self.w.Li, n, d);
+        if c >= n {
+            let t = self.w.slot[c - n];
+            if t != NONE {
+                d[t] = -s / libm::sqrt(self.rho[c - n]);
+            }
+        }
+        for k in 0..q {
+            reflect(&self.w.R[k * ld..k * ld + nw], k, self.w.z[k], d);
+        }
+        let dn: f64 = d.iter().map(|v| v * v).sum();
+        let zn: f64 = d[q..].iter().map(|v| v * v).sum();
+        if zn > self.s.dependency_tol * dn {
+            let x0 = d[q];
+            let col = &mut self.w.R[q * ld..q * ld + nw];
+            col[..q].copy_from_slice(&d[..q]);
+            let tail_sq: f64 = d[q + 1..].iter().map(|v| v * v).sum();
+            if tail_sq > 0.0 {
+                let norm = libm::sqrt(x0 * x0 + tail_sq);
+                let alpha = if x0 > 0.0 { -norm } else { norm };
+                let v0 = x0 - alpha;
+                col[q] = alpha;
+                for (cv, dv) in col[q + 1..].iter_mut().zip(&d[q + 1..]) {
+                    *cv = dv / v0;
+                }
+                self.w.z[q] = 2.0 * v0 * v0 / (v0 * v0 + tail_sq);
+            } else {
+                col[q] = x0;
+                col[q + 1..].fill(0.0);
+                self.w.z[q] = 0.0;
+            }
+            self.w.act_id[q] = c;
+            self.w.act_side[q] = side;
+            self.w.uact[q] = 0.0;
+            self.q = q + 1;
+            self.set_state(c, side);
+        }
+        true
+    }
+
+    /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f and x = J0 Q y by the
+    /// reflections (forward, then backward) and two triangular solves with L.
+    fn deferred_solve(&mut self) {
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        for k in 0..q {
+            self.w.d[k] = self.rhs(self.w.act_id[k], self.w.act_side[k]);
+        }
+        let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
+        let (g, d) = (&mut self.w.x[..nw], &mut self.w.d[..nw]);
+        // g = J' f (slacks have no linear term).
+        g[..n].copy_from_slice(&self.f[..n]);
+        g[n..].fill(0.0);
+        forward_solve(Li, n, g);
+        for k in 0..q {
+            reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
+        }
+        // d[..q] = R^-T b; then y = (R^-T b, -J2' f) into g and d[..q] = R^-T b + J1' f.
+        for k in 0..q {
+            let col = &R[k * ld..k * ld + k + 1];
+            d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
+        }
+        for k in 0..q {
+            let gk = g[k];
+            g[k] = d[k];
+            d[k] += gk;
+        }
+        for v in &mut g[q..] {
+            *v = -*v;
+        }
+        for k in (0..q).rev() {
+            reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
+        }
+        back_solve(Li, n, g);
+        for t in n..nw {
+            g[t] /= libm::sqrt(self.rho[self.w.coord_row[t]]);
+        }
+        self.back_substitute_d();
+        self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+    }
+
+    /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
+    /// x is finite.
+    fn violation_free(&self) -> bool {
+        let (n, tol) = (self.n, self.s.primal_tol);
+        for i in 0..n {
+            let v = self.w.x[i];
+            if !v.is_finite() {
+                return false;
+            }
+            if self.w.bstate[i] != 0 {
+                continue;
+            }
+            let (lo, hi) = (self.lb[i], self.ub[i]);
+            if (finite(lo) && lo - v > tol * lo.abs().max(1.0))
+                || (finite(hi) && v - hi > tol * hi.abs().max(1.0))
+            {
+                return false;
+            }
+        }
+        for i in 0..self.m {
+            let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
+            if self.w.rstate[i] != 0 || nrm == 0.0 {
+                continue;
+            }
+            let (flo, fhi) = (finite(lo), finite(hi));
+            if !(flo || fhi) {
+                continue;
+            }
+            let v = self.row_value(i);
+            if !v.is_finite()
+                || (flo && lo - v > tol * nrm.max(lo.abs()))
+                || (fhi && v - hi > tol * nrm.max(hi.abs()))
+            {
+                return false;
+            }
+        }
+        self.w.x[n..self.nw].iter().all(|v| v.is_finite())
+    }
+
+    /// Forms J = J0 H_0 .. H_{q-1} and L^-1 (in Li) of a deferred start: from here on the
+    /// solve runs as from an explicit start.
+    fn materialize(&mut self) {
+        if !self.deferred {
+            return;
+        }
+        self.deferred = false;
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
+        let Jt = &mut *self.w.Jt;
+        for j in 0..n {
+            self.w.Li[j * n..(j + 1) * n].copy_from_slice(&Jt[j * ld..j * ld + n]);
+            Jt[j * ld + n..j * ld + nw].fill(0.0);
+        }
+        for t in n..nw {
+            let row = &mut Jt[t * ld..t * ld + nw];
+            row.fill(0.0);
+            row[t] = 1.0 / libm::sqrt(self.rho[self.w.coord_row[t]]);
+        }
+        // Rows k.. of Jt (columns of J) times H_k: w = Jt[k..]'v, Jt[j] -= tau v_j w.
+        for k in 0..q {
+            let tau = self.w.z[k];
+            if tau == 0.0 {
+                continue;
+            }
+            let v = &self.w.R[k * ld..k * ld + nw];
+            let w = &mut self.w.r[..nw];
+            w.copy_from_slice(&Jt[k * ld..k * ld + nw]);
+            for j in k + 1..nw {
+                if v[j] != 0.0 {
+                    axpy(v[j], &Jt[j * ld..j * ld + nw], w);
+                }
+            }
+            axpy(-tau, w, &mut Jt[k * ld..k * ld + nw]);
+            for j in k + 1..nw {
+                if v[j] != 0.0 {
+                    axpy(-tau * v[j], w, &mut Jt[j * ld..j * ld + nw]);
+                }
+            }
+        }
     }
 
     /// Folds the usable soft members of the warm list into the Hessian: a soft row held at
