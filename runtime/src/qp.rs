@@ -39,6 +39,19 @@
 //! side's sign) ends with the right sign; else the solve is repeated without the wrong ones
 //! (twice at most), then with slack coordinates for all.
 //!
+//! A warm start without folded rows builds its working set without J first: a member's
+//! `J'n` is `L^-1 n` and the Householder reflections of the members before it (no pass over
+//! J). If then every multiplier is >= 0 and no constraint is violated, that is the solution
+//! and neither J nor L^-1 is formed: a tick without a working-set change costs the
+//! factorization, a triangular solve per member and one pass over the rows. Else J is formed
+//! from the reflections and the solve goes on as from any start.
+//!
+//! # Arithmetic
+//!
+//! With the `std` feature on x86-64 the dense kernels (factorization, inverse factor,
+//! triangular solves, row products) run in AVX2+FMA copies when the CPU has both (detected at
+//! run time); their results differ from the baseline kernels' by rounding only.
+//!
 //! # Multipliers (sign convention)
 //!
 //! With row multipliers `y` and bound multipliers `z` the KKT conditions are

@@ -13,7 +13,7 @@
 
 use super::linalg::{
     Factor, axpy, back_solve, cholesky, cholesky_inverse, combine_rows, dot, dot4, forward_solve,
-    invert_factor, rotate, two_rows,
+    invert_factor, rotate, row_products, row_squares, two_rows,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
@@ -687,13 +687,15 @@ impl Kernel<'_> {
             }
         }
         let mut zero_row = None;
+        // |a_i|^2 of every row into rnorm first (one kernel call), then the checks row by row.
+        row_squares(self.A, n, self.row_len, self.w.rnorm);
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
                 return Err(Status::InvalidInput(InputError::InvalidPenalty(i)));
             }
             let row = self.row(i);
-            let ss = dot(row, row);
+            let ss = self.w.rnorm[i];
             // Else (also for NaN) look for the culprit.
             if !entries_below_1e19(ss)
                 && let Some(j) = row.iter().position(|v| !finite(*v))
@@ -1098,7 +1100,7 @@ impl Kernel<'_> {
 
     /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
     /// x is finite.
-    fn violation_free(&self) -> bool {
+    fn violation_free(&mut self) -> bool {
         let (n, tol) = (self.n, self.s.primal_tol);
         for i in 0..n {
             let v = self.w.x[i];
@@ -1115,6 +1117,8 @@ impl Kernel<'_> {
                 return false;
             }
         }
+        // a_i'x of every row into y (written only by finish_duals later).
+        row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y);
         for i in 0..self.m {
             let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
             if self.w.rstate[i] != 0 || nrm == 0.0 {
@@ -1124,7 +1128,12 @@ impl Kernel<'_> {
             if !(flo || fhi) {
                 continue;
             }
-            let v = self.row_value(i);
+            let t = self.w.slot[i];
+            let v = if t == NONE {
+                self.w.y[i]
+            } else {
+                self.w.y[i] - self.w.x[t]
+            };
             if !v.is_finite()
                 || (flo && lo - v > tol * nrm.max(lo.abs()))
                 || (fhi && v - hi > tol * nrm.max(hi.abs()))

@@ -39,7 +39,8 @@ pub struct QpDataRef<'a> {
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li, Hf N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
 /// bstate, hbound n; rnorm, rthr, rthr_h, y, rstate, slot, sl, due, hrow, fold m). Li holds L'
-/// while H is factored, then a copy of L^-1; Hf the Hessian with folded soft rows.
+/// (with 1/L_jj on the diagonal) while H is factored and while a warm start is built without
+/// J, then a copy of L^-1; Hf the Hessian with folded soft rows.
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
