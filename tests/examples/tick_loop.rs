@@ -97,7 +97,10 @@ fn run<S: Generated>(file: &str, mode: &str, rounds: usize) {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let spec = args.get(1).cloned().unwrap_or_else(|| "c_runner_sea".into());
+    let spec = args
+        .get(1)
+        .cloned()
+        .unwrap_or_else(|| "c_runner_sea".into());
     let mode = args.get(2).cloned().unwrap_or_else(|| "warm".into());
     let rounds: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
     std::thread::Builder::new()

@@ -894,7 +894,10 @@ impl Kernel<'_> {
         if self.nfold == 0 {
             factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
             if factor == Factor::Ok {
-                if q_warm > 0 {
+                // Deferring pays for small warm sets: each member then costs a triangular solve
+                // and the reflections before it (about q nw) instead of passes over J (about
+                // 3 (nw - q) nw); a set of n/4 members or more is built on J directly.
+                if q_warm > 0 && 4 * q_warm <= n {
                     self.deferred = true;
                 } else {
                     invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
@@ -1079,10 +1082,10 @@ impl Kernel<'_> {
             let col = &R[k * ld..k * ld + k + 1];
             d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
         }
-        for k in 0..q {
-            let gk = g[k];
-            g[k] = d[k];
-            d[k] += gk;
+        for (gk, dk) in g[..q].iter_mut().zip(d[..q].iter_mut()) {
+            let old = *gk;
+            *gk = *dk;
+            *dk += old;
         }
         for v in &mut g[q..] {
             *v = -*v;
