@@ -11,7 +11,10 @@
 //! `coord_row` the inverse). Jt and R have row stride W (the capacity); only the leading
 //! `nw` columns of Jt and entries of x, d, z are live.
 
-use super::linalg::{Factor, axpy, cholesky_inverse, combine_rows, dot, dot4, rotate, two_rows};
+use super::linalg::{
+    Factor, axpy, back_solve, cholesky, cholesky_inverse, combine_rows, dot, dot4, forward_solve,
+    invert_factor, rotate, row_products, row_squares, two_rows,
+};
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
 
@@ -418,6 +421,7 @@ impl<S: Storage> QpSolver<S> {
             unfolded: 0,
             li_stale: false,
             restarted: false,
+            deferred: false,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -481,6 +485,9 @@ struct Kernel<'a> {
     li_stale: bool,
     /// The warm start was abandoned for a cold one.
     restarted: bool,
+    /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
+    /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
+    deferred: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -551,6 +558,19 @@ fn working_set_solve(
     for k in 0..q {
         d[k] += dot(&Jt[k * ld..k * ld + len], lin);
     }
+}
+
+/// g = (I - tau v v') g over entries k..len, with v = e_k + col[k+1..] (the layout of
+/// [`Kernel::add_deferred`]; `col` as long as g).
+#[inline]
+fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
+    if tau == 0.0 {
+        return;
+    }
+    let len = g.len();
+    let s = tau * (g[k] + dot(&col[k + 1..len], &g[k + 1..len]));
+    g[k] -= s;
+    axpy(-s, &col[k + 1..len], &mut g[k + 1..len]);
 }
 
 impl Kernel<'_> {
@@ -752,13 +772,15 @@ impl Kernel<'_> {
             }
         }
         let mut zero_row = None;
+        // |a_i|^2 of every row into rnorm first (one kernel call), then the checks row by row.
+        row_squares(self.A, n, self.row_len, self.w.rnorm);
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
                 return Err(Status::InvalidInput(InputError::InvalidPenalty(i)));
             }
             let row = self.row(i);
-            let ss = dot(row, row);
+            let ss = self.w.rnorm[i];
             // Else (also for NaN) look for the culprit.
             if !entries_below_1e19(ss)
                 && let Some(j) = row.iter().position(|v| !finite(*v))
@@ -896,7 +918,7 @@ impl Kernel<'_> {
         zero_row: Option<Active>,
     ) -> Result<Status, Status> {
         let n = self.n;
-        self.start(q_warm, fold)?;
+        let accepted = self.start(q_warm, fold)?;
         if let Some(a) = zero_row {
             self.finish_duals();
             return Err(Status::PrimalInfeasible { blocking: a });
@@ -906,7 +928,9 @@ impl Kernel<'_> {
         // than half of its usable members survive the multiplier check, or the repair takes
         // more changes than 1.5 times a cold start's estimate ([`QpSolver::cold_iterations`]
         // of the last cold run, else 2 (n + members)) plus 10, the solve restarts cold.
-        let status = if q_warm > 0 {
+        let status = if accepted {
+            Status::Solved
+        } else if q_warm > 0 {
             let kept = self.q - self.equalities + self.nfold;
             let mut st = Status::MaxIterations;
             if 2 * kept >= self.usable {
@@ -937,7 +961,13 @@ impl Kernel<'_> {
     /// members of warm_id[..q_warm]), with x and multipliers of that set and negative
     /// multipliers dropped. With `fold`, the soft warm members are folded into the Hessian
     /// instead ([`Self::fold_warm`]) unless the folded Hessian does not factorize.
-    fn start(&mut self, q_warm: usize, fold: bool) -> Result<(), Status> {
+    ///
+    /// Without folded rows a warm set is first built without J ([`Self::add_deferred`]): if
+    /// its multipliers are >= 0, no constraint is violated and the set keeps enough of its
+    /// members, it is the solution (returns true: J, L^-1 and the iteration are not needed,
+    /// which is what a tick without a working-set change costs); else J is formed
+    /// ([`Self::materialize`]) and the solve goes on as from any start.
+    fn start(&mut self, q_warm: usize, fold: bool) -> Result<bool, Status> {
         let (n, m) = (self.n, self.m);
         self.q = 0;
         self.nw = n;
@@ -951,6 +981,7 @@ impl Kernel<'_> {
         self.prox = 0.0;
         self.nfold = 0;
         self.li_stale = false;
+        self.deferred = false;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
         let folded = fold && self.fold_warm(q_warm);
@@ -969,7 +1000,17 @@ impl Kernel<'_> {
             }
         }
         if self.nfold == 0 && nb == 0 {
-            factor = cholesky_inverse(self.H, 0.0, n, ld, self.w.Jt, self.w.Li, self.w.d, tol);
+            factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
+            if factor == Factor::Ok {
+                // Deferring pays for small warm sets: each member then costs a triangular solve
+                // and the reflections before it (about q nw) instead of passes over J (about
+                // 3 (nw - q) nw); a set of n/4 members or more is built on J directly.
+                if q_warm > 0 && 4 * q_warm <= n {
+                    self.deferred = true;
+                } else {
+                    invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
+                }
+            }
         }
         if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
             self.prox = self.s.prox;
@@ -980,10 +1021,11 @@ impl Kernel<'_> {
             );
         }
         match factor {
-            // Permuted, J is not triangular: Li stays scratch and hnorm_row reads J.
+            // Permuted, J is not triangular: Li stays scratch and hnorm_row_inv reads J.
             Factor::Ok if nb > 0 => self.li_stale = true,
+            Factor::Ok if self.deferred => {}
             Factor::Ok => {
-                // L^-T (the transpose of Jt = L^-1) for Self::hnorm_row.
+                // L^-T (the transpose of Jt = L^-1) for Self::hnorm_row_inv.
                 for k in 0..n {
                     for j in 0..n {
                         self.w.Li[k * n + j] = self.w.Jt[j * ld + k];
@@ -1001,8 +1043,9 @@ impl Kernel<'_> {
         }
         // Equalities first, then the warm members; dependent ones are skipped.
         for c in 0..n + m {
-            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_forced(c, 1)
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_member(c, 1)
             {
+                self.materialize();
                 self.equality_solve();
                 self.finish_duals();
                 return Err(Status::CapacityExceeded);
@@ -1020,15 +1063,248 @@ impl Kernel<'_> {
             if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
                 self.usable += 1;
                 // Out of capacity, a warm member is only a hint: skip it.
-                self.add_forced(c, if side > 0 { 1 } else { -1 });
+                self.add_member(c, if side > 0 { 1 } else { -1 });
             }
         }
-        self.equality_solve();
+        if self.deferred {
+            self.deferred_solve();
+            let kept = self.q - self.equalities;
+            if 2 * kept >= self.usable
+                && self.most_negative_multiplier(0.0).is_none()
+                && self.violation_free()
+            {
+                return Ok(true);
+            }
+            self.materialize();
+        } else {
+            self.equality_solve();
+        }
         while let Some(k) = self.most_negative_multiplier(0.0) {
             self.drop_constraint(k);
             self.equality_solve();
         }
-        Ok(())
+        Ok(false)
+    }
+
+    /// [`Self::add_forced`], without J while the start is deferred (forming J first if the
+    /// member needs a coordinate beyond the capacity).
+    fn add_member(&mut self, c: usize, side: i8) -> bool {
+        if self.deferred && self.add_deferred(c, side) {
+            return true;
+        }
+        self.materialize();
+        self.add_forced(c, side)
+    }
+
+    /// [`Self::add_forced`] with J kept as J0 H_0 .. H_{q-1}: J0 = blockdiag(L^-T, the
+    /// slacks' 1/sqrt(rho)) and H_k = I - tau_k v_k v_k' the reflection that added member k
+    /// (v_k = e_k + R[k][k+1..nw] below the diagonal of R's column k, tau_k = z[k]). d = J'n
+    /// is L^-1 a and the reflections in turn (no pass over J); the same d, dependency test and
+    /// R column as [`Self::add_forced`]. False (nothing done) if a new slack coordinate would
+    /// exceed the capacity.
+    fn add_deferred(&mut self, c: usize, side: i8) -> bool {
+        let (n, ld) = (self.n, self.cap);
+        if c >= n && self.soft(c - n) && self.w.slot[c - n] == NONE {
+            let t = self.nw;
+            if t >= ld {
+                return false;
+            }
+            // The reflections so far leave the new coordinate alone.
+            for k in 0..self.q {
+                self.w.R[k * ld + t] = 0.0;
+            }
+            self.w.x[t] = 0.0;
+            self.w.slot[c - n] = t;
+            self.w.coord_row[t] = c - n;
+            self.nw = t + 1;
+        }
+        let (q, nw) = (self.q, self.nw);
+        if q >= nw {
+            return true;
+        }
+        let s = f64::from(side);
+        let d = &mut self.w.d[..nw];
+        d.fill(0.0);
+        if c < n {
+            d[c] = s;
+        } else {
+            let i = c - n;
+            let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+            for (dj, a) in d.iter_mut().zip(row) {
+                *dj = s * a;
+            }
+        }
+        forward_solve(self.w.Li, n, d);
+        if c >= n {
+            let t = self.w.slot[c - n];
+            if t != NONE {
+                d[t] = -s / libm::sqrt(self.rho[c - n]);
+            }
+        }
+        for k in 0..q {
+            reflect(&self.w.R[k * ld..k * ld + nw], k, self.w.z[k], d);
+        }
+        let dn: f64 = d.iter().map(|v| v * v).sum();
+        let zn: f64 = d[q..].iter().map(|v| v * v).sum();
+        if zn > self.s.dependency_tol * dn {
+            let x0 = d[q];
+            let col = &mut self.w.R[q * ld..q * ld + nw];
+            col[..q].copy_from_slice(&d[..q]);
+            let tail_sq: f64 = d[q + 1..].iter().map(|v| v * v).sum();
+            if tail_sq > 0.0 {
+                let norm = libm::sqrt(x0 * x0 + tail_sq);
+                let alpha = if x0 > 0.0 { -norm } else { norm };
+                let v0 = x0 - alpha;
+                col[q] = alpha;
+                for (cv, dv) in col[q + 1..].iter_mut().zip(&d[q + 1..]) {
+                    *cv = dv / v0;
+                }
+                self.w.z[q] = 2.0 * v0 * v0 / (v0 * v0 + tail_sq);
+            } else {
+                col[q] = x0;
+                col[q + 1..].fill(0.0);
+                self.w.z[q] = 0.0;
+            }
+            self.w.act_id[q] = c;
+            self.w.act_side[q] = side;
+            self.w.uact[q] = 0.0;
+            self.q = q + 1;
+            self.set_state(c, side);
+        }
+        true
+    }
+
+    /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f and x = J0 Q y by the
+    /// reflections (forward, then backward) and two triangular solves with L.
+    fn deferred_solve(&mut self) {
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        for k in 0..q {
+            self.w.d[k] = self.rhs(self.w.act_id[k], self.w.act_side[k]);
+        }
+        let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
+        let (g, d) = (&mut self.w.x[..nw], &mut self.w.d[..nw]);
+        // g = J' f (slacks have no linear term).
+        g[..n].copy_from_slice(&self.f[..n]);
+        g[n..].fill(0.0);
+        forward_solve(Li, n, g);
+        for k in 0..q {
+            reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
+        }
+        // d[..q] = R^-T b; then y = (R^-T b, -J2' f) into g and d[..q] = R^-T b + J1' f.
+        for k in 0..q {
+            let col = &R[k * ld..k * ld + k + 1];
+            d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
+        }
+        for (gk, dk) in g[..q].iter_mut().zip(d[..q].iter_mut()) {
+            let old = *gk;
+            *gk = *dk;
+            *dk += old;
+        }
+        for v in &mut g[q..] {
+            *v = -*v;
+        }
+        for k in (0..q).rev() {
+            reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
+        }
+        back_solve(Li, n, g);
+        for t in n..nw {
+            g[t] /= libm::sqrt(self.rho[self.w.coord_row[t]]);
+        }
+        self.back_substitute_d();
+        self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+    }
+
+    /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
+    /// x is finite.
+    fn violation_free(&mut self) -> bool {
+        let (n, tol) = (self.n, self.s.primal_tol);
+        for i in 0..n {
+            let v = self.w.x[i];
+            if !v.is_finite() {
+                return false;
+            }
+            if self.w.bstate[i] != 0 {
+                continue;
+            }
+            let (lo, hi) = (self.lb[i], self.ub[i]);
+            if (finite(lo) && lo - v > tol * lo.abs().max(1.0))
+                || (finite(hi) && v - hi > tol * hi.abs().max(1.0))
+            {
+                return false;
+            }
+        }
+        // a_i'x of every row into y (written only by finish_duals later).
+        row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y);
+        for i in 0..self.m {
+            let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
+            if self.w.rstate[i] != 0 || nrm == 0.0 {
+                continue;
+            }
+            let (flo, fhi) = (finite(lo), finite(hi));
+            if !(flo || fhi) {
+                continue;
+            }
+            let t = self.w.slot[i];
+            let v = if t == NONE {
+                self.w.y[i]
+            } else {
+                self.w.y[i] - self.w.x[t]
+            };
+            if !v.is_finite()
+                || (flo && lo - v > tol * nrm.max(lo.abs()))
+                || (fhi && v - hi > tol * nrm.max(hi.abs()))
+            {
+                return false;
+            }
+        }
+        self.w.x[n..self.nw].iter().all(|v| v.is_finite())
+    }
+
+    /// Forms J = J0 H_0 .. H_{q-1} and L^-T (in Li) of a deferred start: from here on the
+    /// solve runs as from an explicit start.
+    fn materialize(&mut self) {
+        if !self.deferred {
+            return;
+        }
+        self.deferred = false;
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
+        let Jt = &mut *self.w.Jt;
+        // L^-T (the transpose of Jt = L^-1) for Self::hnorm_row_inv.
+        for k in 0..n {
+            for j in 0..n {
+                self.w.Li[k * n + j] = Jt[j * ld + k];
+            }
+        }
+        for j in 0..n {
+            Jt[j * ld + n..j * ld + nw].fill(0.0);
+        }
+        for t in n..nw {
+            let row = &mut Jt[t * ld..t * ld + nw];
+            row.fill(0.0);
+            row[t] = 1.0 / libm::sqrt(self.rho[self.w.coord_row[t]]);
+        }
+        // Rows k.. of Jt (columns of J) times H_k: w = Jt[k..]'v, Jt[j] -= tau v_j w.
+        for k in 0..q {
+            let tau = self.w.z[k];
+            if tau == 0.0 {
+                continue;
+            }
+            let v = &self.w.R[k * ld..k * ld + nw];
+            let w = &mut self.w.r[..nw];
+            w.copy_from_slice(&Jt[k * ld..k * ld + nw]);
+            for j in k + 1..nw {
+                if v[j] != 0.0 {
+                    axpy(v[j], &Jt[j * ld..j * ld + nw], w);
+                }
+            }
+            axpy(-tau, w, &mut Jt[k * ld..k * ld + nw]);
+            for j in k + 1..nw {
+                if v[j] != 0.0 {
+                    axpy(-tau * v[j], w, &mut Jt[j * ld..j * ld + nw]);
+                }
+            }
+        }
     }
 
     /// Factorizes the folded Hessian Hf (only when rows were folded: a warm start without

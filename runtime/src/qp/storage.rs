@@ -39,8 +39,9 @@ pub struct QpDataRef<'a> {
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li, Hf N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
 /// bstate, hbound, dscale n; rnorm, rinv, rthr, rthr_h, y, rstate, slot, sl, due, hrow, hlow,
-/// fold m). Li holds L' while H is factored, then L^-T (the transpose of L^-1); hrow the
-/// inverse H^-1 lengths of the rows (NaN until needed); Hf the Hessian with folded soft rows.
+/// fold m). Li holds L' (with 1/L_jj on the diagonal) while H is factored and while a warm
+/// start is built without J, then L^-T (the transpose of L^-1); hrow the inverse H^-1 lengths
+/// of the rows (NaN until needed); Hf the Hessian with folded soft rows.
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
