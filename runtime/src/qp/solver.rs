@@ -481,7 +481,7 @@ struct Kernel<'a> {
     /// ([`Kernel::unfold_wrong`]).
     unfolded: usize,
     /// Li no longer is the inverse factor of the Hessian in use (a row was unfolded in place):
-    /// [`Kernel::hnorm_row`] reads J instead.
+    /// [`Kernel::hnorm_row_inv`] reads J instead.
     li_stale: bool,
     /// The warm start was abandoned for a cold one.
     restarted: bool,
