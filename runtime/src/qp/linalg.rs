@@ -547,18 +547,7 @@ mod tests {
             cholesky_inverse(&H, 0.0, 3, 3, &mut Li, &mut [0.0; 9], &mut tmp, 1e-14),
             Factor::Ok
         );
-        for i in 0..3 {
-            for j in 0..3 {
-                let mut s = 0.0;
-                for k in 0..3 {
-                    for l in 0..3 {
-                        s += Li[i * 3 + k] * H[k * 3 + l] * Li[j * 3 + l];
-                    }
-                }
-                let e = if i == j { 1.0 } else { 0.0 };
-                assert!((s - e).abs() < 1e-14, "{i} {j} {s}");
-            }
-        }
+        assert_inverse_factor(&Li, &H, 3, 3, 1e-14, "");
         let indefinite = [1.0, 2.0, 2.0, 1.0];
         assert_eq!(
             cholesky_inverse(
@@ -613,6 +602,13 @@ mod tests {
         );
         for i in 0..n {
             assert!(Li[i * ld + i + 1..i * ld + n].iter().all(|v| *v == 0.0));
+        }
+        assert_inverse_factor(&Li, &H, n, ld, 1e-10, "");
+    }
+
+    /// Li H Li' = I to `tol` (Li n x n with row stride ld, H n x n).
+    fn assert_inverse_factor(Li: &[f64], H: &[f64], n: usize, ld: usize, tol: f64, what: &str) {
+        for i in 0..n {
             for j in 0..n {
                 let mut s = 0.0;
                 for k in 0..n {
@@ -621,7 +617,7 @@ mod tests {
                     }
                 }
                 let e = if i == j { 1.0 } else { 0.0 };
-                assert!((s - e).abs() < 1e-10, "{i} {j} {s}");
+                assert!((s - e).abs() < tol, "{what} {i} {j} {s}");
             }
         }
     }
@@ -680,18 +676,8 @@ mod tests {
             } else {
                 invert_factor(&mut U, n, ld, &mut Li, &mut tmp);
             }
-            for i in 0..n {
-                for j in 0..n {
-                    let mut s = 0.0;
-                    for k in 0..n {
-                        for l in 0..n {
-                            s += Li[i * ld + k] * H[k * n + l] * Li[j * ld + l];
-                        }
-                    }
-                    let e = if i == j { 1.0 } else { 0.0 };
-                    assert!((s - e).abs() < 1e-10, "{plain} {i} {j} {s}");
-                }
-            }
+            let what = if plain { "plain" } else { "dispatched" };
+            assert_inverse_factor(&Li, &H, n, ld, 1e-10, what);
             results.push((x, Li));
         }
         let ((x0, L0), (x1, L1)) = (&results[0], &results[1]);
