@@ -109,6 +109,29 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 /// Native vs explicit (kernel and clarabel): x, slacks, objective, augmented KKT and
 /// y_i = rho_i s_i. Returns (iterations native, iterations explicit) when solved.
+/// The warm solve `qp` of `sp` with f moved by `df` equals a cold solve of the same problem
+/// (capacity `w`): x and slacks to 1e-8, row duals to 1e-7, objective to 1e-10.
+fn matches_cold(qp: &QpSolver<VecStorage>, sp: &Soft, w: usize, df: &[f64], tick: usize) {
+    let mut cold = sp.native(w);
+    for (f, d) in cold.data_mut().f.iter_mut().zip(df) {
+        *f += d;
+    }
+    assert_eq!(cold.solve(), Status::Solved, "tick {tick}");
+    for (a, b) in qp.x().iter().zip(cold.x()) {
+        assert!(close(*a, *b, 1e-8), "tick {tick}: x warm {a} cold {b}");
+    }
+    for (a, b) in qp.slacks().iter().zip(cold.slacks()) {
+        assert!(close(*a, *b, 1e-8), "tick {tick}: slack warm {a} cold {b}");
+    }
+    for (a, b) in qp.row_duals().iter().zip(cold.row_duals()) {
+        assert!(close(*a, *b, 1e-7), "tick {tick}: dual warm {a} cold {b}");
+    }
+    assert!(
+        close(qp.objective(), cold.objective(), 1e-10),
+        "tick {tick}"
+    );
+}
+
 fn check(sp: &Soft, label: &str) -> Option<(usize, usize)> {
     let (n, m) = (sp.p.n, sp.p.m);
     let soft = sp.soft_rows();
@@ -538,24 +561,7 @@ fn folded_soft_warm_members_match_cold() {
         if soft_in > 0 && qp.working_dimension() == N + soft_eq {
             folded += 1;
         }
-        let mut cold = sp.native(2 * N + M);
-        for (f, d) in cold.data_mut().f.iter_mut().zip(&df) {
-            *f += d;
-        }
-        assert_eq!(cold.solve(), Status::Solved, "tick {tick}");
-        for (a, b) in qp.x().iter().zip(cold.x()) {
-            assert!(close(*a, *b, 1e-8), "tick {tick}: x warm {a} cold {b}");
-        }
-        for (a, b) in qp.slacks().iter().zip(cold.slacks()) {
-            assert!(close(*a, *b, 1e-8), "tick {tick}: slack warm {a} cold {b}");
-        }
-        for (a, b) in qp.row_duals().iter().zip(cold.row_duals()) {
-            assert!(close(*a, *b, 1e-7), "tick {tick}: dual warm {a} cold {b}");
-        }
-        assert!(
-            close(qp.objective(), cold.objective(), 1e-10),
-            "tick {tick}"
-        );
+        matches_cold(&qp, &sp, 2 * N + M, &df, tick);
         let mut ex = sp.explicit();
         for (f, d) in ex.f.iter_mut().zip(&df) {
             *f += d;
@@ -628,24 +634,7 @@ fn wrong_sign_folded_rows_unfold_in_place_and_match_cold() {
                 bound_ticks += 1;
             }
         }
-        let mut cold = sp.native(2 * N + M);
-        for (f, d) in cold.data_mut().f.iter_mut().zip(&df) {
-            *f += d;
-        }
-        assert_eq!(cold.solve(), Status::Solved, "tick {tick}");
-        for (a, b) in qp.x().iter().zip(cold.x()) {
-            assert!(close(*a, *b, 1e-8), "tick {tick}: x warm {a} cold {b}");
-        }
-        for (a, b) in qp.slacks().iter().zip(cold.slacks()) {
-            assert!(close(*a, *b, 1e-8), "tick {tick}: slack warm {a} cold {b}");
-        }
-        for (a, b) in qp.row_duals().iter().zip(cold.row_duals()) {
-            assert!(close(*a, *b, 1e-7), "tick {tick}: dual warm {a} cold {b}");
-        }
-        assert!(
-            close(qp.objective(), cold.objective(), 1e-10),
-            "tick {tick}"
-        );
+        matches_cold(&qp, &sp, 2 * N + M, &df, tick);
         let mut ex = sp.explicit();
         for (f, d) in ex.f.iter_mut().zip(&df) {
             *f += d;
