@@ -102,6 +102,9 @@ mod settings;
 mod solver;
 mod storage;
 
+#[cfg(feature = "bench-kernels")]
+#[doc(hidden)]
+pub use linalg::bench as kernels;
 pub use settings::{Settings, SettingsBuilder};
 pub use solver::QpSolver;
 #[cfg(feature = "std")]

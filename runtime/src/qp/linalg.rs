@@ -112,6 +112,11 @@ pub(crate) fn two_rows(mat: &mut [f64], n: usize, j: usize) -> (&mut [f64], &mut
 /// instantiated inside `#[target_feature(enable = "avx2,fma")]` copies of the kernels, which
 /// [`dispatch!`] selects when the CPU has both (results differ by rounding only).
 trait Arith {
+    /// The register tiles of [`cholesky`] and [`invert_factor`] are eight columns wide
+    /// (else four: two-lane vectors have half the registers' worth of accumulators).
+    const WIDE: bool;
+    /// a b + c.
+    fn mul_add(a: f64, b: f64, c: f64) -> f64;
     /// y += alpha x.
     fn axpy(alpha: f64, x: &[f64], y: &mut [f64]);
     /// a'b.
@@ -128,6 +133,11 @@ trait Arith {
 struct Plain;
 
 impl Arith for Plain {
+    const WIDE: bool = false;
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
     #[inline(always)]
     fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
         axpy(alpha, x, y);
@@ -156,6 +166,11 @@ struct Fused;
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 impl Arith for Fused {
+    const WIDE: bool = true;
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
     #[inline(always)]
     fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
         for (yi, xi) in y.iter_mut().zip(x) {
@@ -270,8 +285,8 @@ dispatch! {
 
 dispatch! {
     /// L^-1 into `out` (row-major with row stride `ld >= n`, lower triangle; columns i+1..n
-    /// of row i zeroed) from L' in `U` ([`cholesky`]), whose first two rows are scratch
-    /// afterwards; `tmp` has length n.
+    /// of row i zeroed) from L' in `U` ([`cholesky`]). U is not changed (callers may treat
+    /// it as scratch, as before); `tmp` (length n) is not used.
     fn invert_factor / invert_factor_fused(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], tmp: &mut [f64]) = invert_factor_in;
 }
 
@@ -286,26 +301,131 @@ dispatch! {
     fn back_solve / back_solve_fused(U: &[f64], n: usize, y: &mut [f64]) = back_solve_in;
 }
 
+/// Rows per block of [`cholesky`] and [`invert_factor`] (the rows of their register tiles).
+#[inline(always)]
+const fn block_rows<M: Arith>() -> usize {
+    if M::WIDE { BLOCK_WIDE } else { BLOCK_PLAIN }
+}
+const BLOCK_WIDE: usize = 4;
+const BLOCK_PLAIN: usize = 4;
+
+/// `$f::<M, R>(args)` with the const R = `$kb` (1 ..= 6).
+macro_rules! by_rows {
+    ($kb:expr, $f:ident::<$M:ident>($($a:expr),*)) => {
+        match $kb {
+            6 => $f::<$M, 6>($($a),*),
+            5 => $f::<$M, 5>($($a),*),
+            4 => $f::<$M, 4>($($a),*),
+            3 => $f::<$M, 3>($($a),*),
+            2 => $f::<$M, 2>($($a),*),
+            _ => $f::<$M, 1>($($a),*),
+        }
+    };
+}
+
+/// acc[r][c] = sum_t A[t][ai + r] B[t][bj + c] over t in t0..t1, for row-major A and B with
+/// row strides lda and ldb: the register tile of [`cholesky`] and [`invert_factor`] (R rows
+/// times C columns of accumulators; each step loads C entries of B and broadcasts R of A).
+#[inline(always)]
+fn tile<M: Arith, const R: usize, const C: usize>(
+    A: &[f64],
+    lda: usize,
+    ai: usize,
+    B: &[f64],
+    ldb: usize,
+    bj: usize,
+    t0: usize,
+    t1: usize,
+) -> [[f64; C]; R] {
+    let mut acc = [[0.0f64; C]; R];
+    // Whole rows (exact chunks): the column ranges' bounds checks are loop-invariant.
+    let rows_a = A[t0 * lda..t1 * lda].chunks_exact(lda);
+    let rows_b = B[t0 * ldb..t1 * ldb].chunks_exact(ldb);
+    for (ra, rb) in rows_a.zip(rows_b) {
+        let a = &ra[ai..ai + R];
+        let b = &rb[bj..bj + C];
+        for r in 0..R {
+            for c in 0..C {
+                acc[r][c] = M::mul_add(a[r], b[c], acc[r][c]);
+            }
+        }
+    }
+    acc
+}
+
+/// Rows k..k+R of U, columns j..j+C, minus the tile of rows ..k (the updates of the rows
+/// factored before them); only the entries on or above the diagonal when `diag` (j = k).
+#[inline(always)]
+fn update_tile<M: Arith, const R: usize, const C: usize>(
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    j: usize,
+    diag: bool,
+) {
+    let acc = tile::<M, R, C>(U, n, k, U, n, j, 0, k);
+    // The diagonal tile's entries below the diagonal are not needed, which leaves LLVM a
+    // ragged set of lanes it vectorizes badly; kept (in a register or the stack), they
+    // vectorize as the other tiles do.
+    let acc = if diag { core::hint::black_box(acc) } else { acc };
+    for (r, a) in acc.iter().enumerate() {
+        let row = &mut U[(k + r) * n + j..(k + r) * n + j + C];
+        let from = if diag { r } else { 0 };
+        for (o, v) in row[from..].iter_mut().zip(&a[from..]) {
+            *o -= v;
+        }
+    }
+}
+
+/// Rows k..k+R of U (R = the block's rows), columns k..n: the lower triangle of H
+/// transposed (plus the shift on the diagonal), minus the updates of rows ..k: the diagonal
+/// block's upper triangle, then tiles of C = 8 (4) columns, then single columns.
+#[inline(always)]
+fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n: usize, k: usize) {
+    // U[k + r][j] = H[j][k + r] for j >= k + r (block by block: the rows written stay in the
+    // cache for the tiles).
+    for (j, hrow) in H[k * n..n * n].chunks_exact(n).enumerate() {
+        for (r, &v) in hrow[k..k + R].iter().enumerate().take(j + 1) {
+            U[(k + r) * n + k + j] = v;
+        }
+    }
+    for r in 0..R {
+        U[(k + r) * n + k + r] += shift;
+    }
+    if k == 0 {
+        return;
+    }
+    update_tile::<M, R, R>(U, n, k, k, true);
+    let mut j = k + R;
+    if M::WIDE {
+        while j + 8 <= n {
+            update_tile::<M, R, 8>(U, n, k, j, false);
+            j += 8;
+        }
+    }
+    while j + 4 <= n {
+        update_tile::<M, R, 4>(U, n, k, j, false);
+        j += 4;
+    }
+    while j < n {
+        update_tile::<M, R, 1>(U, n, k, j, false);
+        j += 1;
+    }
+}
+
 /// The body of [`cholesky`].
 #[inline(always)]
 fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
-    // Right-looking Cholesky on U = L' (row-major upper triangle; below its diagonal U is
-    // neither written nor read): every update is a contiguous row operation. Panels of four
-    // rows are factored, then update the rows below them in one pass each:
-    // U[i][i..] -= sum_t U[k+t][i] U[k+t][i..] (exact-length slices: no bounds checks).
-    // U = the lower triangle of H transposed (contiguous reads of H's rows).
-    for (j, hrow) in H[..n * n].chunks_exact(n).enumerate() {
-        for (k, &v) in hrow[..=j].iter().enumerate() {
-            U[k * n + j] = v;
-        }
-    }
-    for k in 0..n {
-        U[k * n + k] += shift;
-    }
+    // Left-looking Cholesky by blocks of rows of U = L' (row-major upper triangle; below
+    // its diagonal U is neither written nor read): rows K = k..k+kb are first set to
+    // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
+    // (each entry of U written once), then factored among themselves (pivots in order: a
+    // failure is found at its column).
     let mut k = 0;
     while k < n {
-        let kb = (n - k).min(4);
+        let kb = (n - k).min(block_rows::<M>());
+        by_rows!(kb, update_rows::<M>(H, shift, U, n, k));
         for p in k..k + kb {
             let (above, rest) = U.split_at_mut(p * n);
             let rowp = &mut rest[..n];
@@ -330,155 +450,141 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
                 *v *= inv;
             }
         }
-        let (done, trail) = U.split_at_mut((k + kb) * n);
-        let panel = &done[k * n..];
-        let rows = n - (k + kb);
-        let mut ii = 0;
-        while ii < rows {
-            let i = k + kb + ii;
-            if kb == 4 && ii + 1 < rows {
-                // Rows i and i + 1 share the loads of the panel (same sums as one at a time).
-                let col = |j: usize| [panel[j], panel[n + j], panel[2 * n + j], panel[3 * n + j]];
-                let (c0, c1) = (col(i), col(i + 1));
-                let (r0, r1) = trail[ii * n..(ii + 2) * n].split_at_mut(n);
-                r0[i] = M::sub4(r0[i], c0, [c0[0], c0[1], c0[2], c0[3]]);
-                let (lo, len) = (i + 1, n - i - 1);
-                let (o0, o1) = (&mut r0[lo..n], &mut r1[lo..n]);
-                let (a, b) = (&panel[lo..lo + len], &panel[n + lo..n + lo + len]);
-                let (e, d) = (
-                    &panel[2 * n + lo..2 * n + lo + len],
-                    &panel[3 * n + lo..3 * n + lo + len],
-                );
-                for t in 0..len {
-                    o0[t] = M::sub4(o0[t], c0, [a[t], b[t], e[t], d[t]]);
-                    o1[t] = M::sub4(o1[t], c1, [a[t], b[t], e[t], d[t]]);
-                }
-                ii += 2;
-                continue;
-            }
-            let rowi = &mut trail[ii * n..(ii + 1) * n];
-            if kb == 4 {
-                let c = [panel[i], panel[n + i], panel[2 * n + i], panel[3 * n + i]];
-                let len = n - i;
-                let o = &mut rowi[i..n];
-                let (a, b) = (&panel[i..i + len], &panel[n + i..n + i + len]);
-                let (e, d) = (
-                    &panel[2 * n + i..2 * n + i + len],
-                    &panel[3 * n + i..3 * n + i + len],
-                );
-                for t in 0..len {
-                    o[t] = M::sub4(o[t], c, [a[t], b[t], e[t], d[t]]);
-                }
-            } else {
-                for t in 0..kb {
-                    let ut = &panel[t * n..(t + 1) * n];
-                    M::axpy(-ut[i], &ut[i..n], &mut rowi[i..n]);
-                }
-            }
-            ii += 1;
-        }
         k += kb;
     }
     Factor::Ok
 }
 
-/// The body of [`invert_factor`].
+/// Rows i0..i0+R of L^-1 into `out` (rows ..i0 done) from L' in U: T = L[I][..i0]
+/// L^-1[..i0][..i0] in register tiles of C columns (L^-1[k][j..] is zero for k < j: the tile
+/// of columns j.. runs over k in j..i0), then X = -L_II^-1 T by substitution over the R rows,
+/// the diagonal block L_II^-1 and the zeros right of it.
 #[inline(always)]
-fn invert_factor_in<M: Arith>(
-    U: &mut [f64],
+fn invert_rows<M: Arith, const R: usize>(U: &[f64], n: usize, ld: usize, out: &mut [f64], i0: usize) {
+    let (done, rows) = out.split_at_mut(i0 * ld);
+    let mut j = 0;
+    if M::WIDE {
+        while j + 8 <= i0 {
+            invert_tile::<M, R, 8>(U, n, ld, done, rows, i0, j);
+            j += 8;
+        }
+    }
+    while j + 4 <= i0 {
+        invert_tile::<M, R, 4>(U, n, ld, done, rows, i0, j);
+        j += 4;
+    }
+    while j < i0 {
+        invert_tile::<M, R, 1>(U, n, ld, done, rows, i0, j);
+        j += 1;
+    }
+    for r in 0..R {
+        // L[i0 + r][i0 + s] = U[i0 + s][i0 + r]; U's diagonal holds 1/L[i][i].
+        let inv = U[(i0 + r) * n + i0 + r];
+        let (above, rest) = rows.split_at_mut(r * ld);
+        let row = &mut rest[..n];
+        // T is zero in the diagonal block (L^-1[k][i0..] = 0 for k < i0).
+        row[i0..i0 + r].fill(0.0);
+        for s in 0..r {
+            let lrs = U[(i0 + s) * n + i0 + r];
+            M::axpy(lrs, &above[s * ld..s * ld + i0 + r], &mut row[..i0 + r]);
+        }
+        for v in &mut row[..i0 + r] {
+            *v *= -inv;
+        }
+        row[i0 + r] = inv;
+        row[i0 + r + 1..].fill(0.0);
+    }
+}
+
+/// Columns j..j+C of T in rows i0..i0+R of `rows` (see [`invert_rows`]).
+#[inline(always)]
+fn invert_tile<M: Arith, const R: usize, const C: usize>(
+    U: &[f64],
     n: usize,
     ld: usize,
-    out: &mut [f64],
-    tmp: &mut [f64],
+    done: &[f64],
+    rows: &mut [f64],
+    i0: usize,
+    j: usize,
 ) {
-    // L = U' into out.
-    for i in 0..n {
-        let row = &mut out[i * ld..i * ld + n];
-        for (j, v) in row[..=i].iter_mut().enumerate() {
-            *v = U[j * n + i];
-        }
-        row[i + 1..].fill(0.0);
+    let acc = tile::<M, R, C>(U, n, i0, done, ld, j, j, i0);
+    for (r, a) in acc.iter().enumerate() {
+        rows[r * ld + j..r * ld + j + C].copy_from_slice(a);
     }
-    // In-place inverse, row by row: Linv[i][..i] = -(sum_k L[i][k] Linv[k][..=k]) / L[i][i].
-    // Rows k of Linv are zero beyond k: four rows k0..k0+4 touch t[..k0 + 4] only. Rows i and
-    // i + 1 share the passes over rows k < i (U, no longer needed, holds their sums).
-    let mut i = 0;
-    while i < n {
-        if i + 1 < n {
-            let (t0, t1) = U[..2 * n].split_at_mut(n);
-            let (t0, t1) = (&mut t0[..i], &mut t1[..i + 1]);
-            t0.fill(0.0);
-            t1.fill(0.0);
-            let (done, rest) = out.split_at_mut(i * ld);
-            let (row_i, rest) = rest.split_at_mut(ld);
-            let row_j = &mut rest[..n];
-            let quads = i / 4;
-            for b in 0..quads {
-                let k = 4 * b;
-                let c0 = [row_i[k], row_i[k + 1], row_i[k + 2], row_i[k + 3]];
-                let c1 = [row_j[k], row_j[k + 1], row_j[k + 2], row_j[k + 3]];
-                let len = k + 4;
-                let r = |j: usize| &done[(k + j) * ld..(k + j) * ld + len];
-                let (a, bb, e, d) = (r(0), r(1), r(2), r(3));
-                let (o0, o1) = (&mut t0[..len], &mut t1[..len]);
-                for t in 0..len {
-                    o0[t] = M::add4(o0[t], c0, [a[t], bb[t], e[t], d[t]]);
-                    o1[t] = M::add4(o1[t], c1, [a[t], bb[t], e[t], d[t]]);
-                }
-            }
-            for k in 4 * quads..i {
-                let row = &done[k * ld..k * ld + k + 1];
-                if row_i[k] != 0.0 {
-                    M::axpy(row_i[k], row, &mut t0[..k + 1]);
-                }
-                if row_j[k] != 0.0 {
-                    M::axpy(row_j[k], row, &mut t1[..k + 1]);
-                }
-            }
-            let inv = row_i[i];
-            for (o, v) in row_i[..i].iter_mut().zip(t0.iter()) {
-                *o = -inv * v;
-            }
-            row_i[i] = inv;
-            // Row i + 1's last term uses the finished row i.
-            let lji = row_j[i];
-            if lji != 0.0 {
-                M::axpy(lji, &row_i[..=i], t1);
-            }
-            let inv = row_j[i + 1];
-            for (o, v) in row_j[..=i].iter_mut().zip(t1.iter()) {
-                *o = -inv * v;
-            }
-            row_j[i + 1] = inv;
-            i += 2;
-            continue;
+}
+
+/// The body of [`invert_factor`].
+#[inline(always)]
+fn invert_factor_in<M: Arith>(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], _tmp: &mut [f64]) {
+    // Blocks of rows of L^-1, top down: L^-1[I][..i0] = -L_II^-1 L[I][..i0] L^-1[..i0][..i0]
+    // with L[I][k] = U[k][I] (contiguous entries of U's row k).
+    let U = &*U;
+    let mut i0 = 0;
+    while i0 < n {
+        let kb = (n - i0).min(block_rows::<M>());
+        by_rows!(kb, invert_rows::<M>(U, n, ld, out, i0));
+        i0 += kb;
+    }
+}
+
+#[cfg(any(test, feature = "bench-kernels"))]
+mod previous;
+
+#[cfg(any(test, feature = "bench-kernels"))]
+use previous::{cholesky_in as previous_cholesky_in, invert_factor_in as previous_invert_factor_in};
+
+#[cfg(any(test, feature = "bench-kernels"))]
+dispatch! {
+    /// The previous [`cholesky`] (see [`previous`]).
+    fn previous_cholesky / previous_cholesky_fused(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor = previous_cholesky_in;
+}
+
+#[cfg(any(test, feature = "bench-kernels"))]
+dispatch! {
+    /// The previous [`invert_factor`] (see [`previous`]).
+    fn previous_invert_factor / previous_invert_factor_fused(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], tmp: &mut [f64]) = previous_invert_factor_in;
+}
+
+/// Entry points of the kernel bench (`benches/linalg.rs`, feature `bench-kernels`): the
+/// factorization and inverse factor, current and previous, dispatched or plain.
+#[cfg(feature = "bench-kernels")]
+pub mod bench {
+    use super::{Factor, Plain, previous};
+
+    /// Which kernel runs.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Kernel {
+        /// The current kernel, AVX2+FMA copy where the CPU has them.
+        Dispatched,
+        /// The current kernel, baseline x86-64 arithmetic.
+        Plain,
+        /// The replaced kernel, AVX2+FMA copy where the CPU has them.
+        PreviousDispatched,
+        /// The replaced kernel, baseline arithmetic.
+        PreviousPlain,
+    }
+
+    /// H = LL' (lower triangle of H read): L' into `U` (n x n); true if H is positive
+    /// definite.
+    pub fn cholesky(H: &[f64], n: usize, U: &mut [f64], kernel: Kernel) -> bool {
+        let f = match kernel {
+            Kernel::Dispatched => super::cholesky(H, 0.0, n, U, 1e-14),
+            Kernel::Plain => super::cholesky_in::<Plain>(H, 0.0, n, U, 1e-14),
+            Kernel::PreviousDispatched => super::previous_cholesky(H, 0.0, n, U, 1e-14),
+            Kernel::PreviousPlain => previous::cholesky_in::<Plain>(H, 0.0, n, U, 1e-14),
+        };
+        f == Factor::Ok
+    }
+
+    /// L^-1 into `out` (row stride ld) from the factor of [`cholesky`] in U (the previous
+    /// kernels use U's first two rows as scratch).
+    pub fn invert_factor(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], tmp: &mut [f64], kernel: Kernel) {
+        match kernel {
+            Kernel::Dispatched => super::invert_factor(U, n, ld, out, tmp),
+            Kernel::Plain => super::invert_factor_in::<Plain>(U, n, ld, out, tmp),
+            Kernel::PreviousDispatched => super::previous_invert_factor(U, n, ld, out, tmp),
+            Kernel::PreviousPlain => previous::invert_factor_in::<Plain>(U, n, ld, out, tmp),
         }
-        let t = &mut tmp[..i];
-        t.fill(0.0);
-        let (done, row_i) = out.split_at_mut(i * ld);
-        let quads = i / 4;
-        for b in 0..quads {
-            let k = 4 * b;
-            let c = [row_i[k], row_i[k + 1], row_i[k + 2], row_i[k + 3]];
-            let len = k + 4;
-            let r = |j: usize| &done[(k + j) * ld..(k + j) * ld + len];
-            let rows = t[..len].iter_mut().zip(r(0)).zip(r(1)).zip(r(2)).zip(r(3));
-            for ((((o, a), b), e), d) in rows {
-                *o = M::add4(*o, c, [*a, *b, *e, *d]);
-            }
-        }
-        for k in 4 * quads..i {
-            let lik = row_i[k];
-            if lik != 0.0 {
-                M::axpy(lik, &done[k * ld..k * ld + k + 1], &mut t[..k + 1]);
-            }
-        }
-        let inv = row_i[i];
-        for (o, v) in row_i[..i].iter_mut().zip(t.iter()) {
-            *o = -inv * v;
-        }
-        row_i[i] = inv;
-        i += 1;
     }
 }
 
