@@ -121,9 +121,11 @@ trait Arith {
     fn axpy(alpha: f64, x: &[f64], y: &mut [f64]);
     /// a'b.
     fn dot(a: &[f64], b: &[f64]) -> f64;
-    /// o - c'v.
+    /// o - c'v (the previous kernels).
+    #[cfg(any(test, feature = "bench-kernels"))]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
-    /// o + c'v.
+    /// o + c'v (the previous kernels).
+    #[cfg(any(test, feature = "bench-kernels"))]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
     /// The square root (libm's `sqrtsd` is a legacy SSE instruction: amid AVX code it stalls).
     fn sqrt(x: f64) -> f64;
@@ -146,10 +148,12 @@ impl Arith for Plain {
     fn dot(a: &[f64], b: &[f64]) -> f64 {
         dot(a, b)
     }
+    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         o - ((c[0] * v[0] + c[1] * v[1]) + (c[2] * v[2] + c[3] * v[3]))
     }
+    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         o + ((c[0] * v[0] + c[1] * v[1]) + (c[2] * v[2] + c[3] * v[3]))
@@ -194,6 +198,7 @@ impl Arith for Fused {
         }
         t
     }
+    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         (-c[3]).mul_add(
@@ -201,6 +206,7 @@ impl Arith for Fused {
             (-c[2]).mul_add(v[2], (-c[1]).mul_add(v[1], (-c[0]).mul_add(v[0], o))),
         )
     }
+    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         c[3].mul_add(
@@ -301,20 +307,14 @@ dispatch! {
     fn back_solve / back_solve_fused(U: &[f64], n: usize, y: &mut [f64]) = back_solve_in;
 }
 
-/// Rows per block of [`cholesky`] and [`invert_factor`] (the rows of their register tiles).
-#[inline(always)]
-const fn block_rows<M: Arith>() -> usize {
-    if M::WIDE { BLOCK_WIDE } else { BLOCK_PLAIN }
-}
-const BLOCK_WIDE: usize = 4;
-const BLOCK_PLAIN: usize = 4;
+/// Rows per block of [`cholesky`] and [`invert_factor`] (the rows of their register tiles;
+/// six measured no better at n = 180 and worse at n = 60).
+const BLOCK: usize = 4;
 
-/// `$f::<M, R>(args)` with the const R = `$kb` (1 ..= 6).
+/// `$f::<M, R>(args)` with the const R = `$kb` (1 ..= [`BLOCK`]).
 macro_rules! by_rows {
     ($kb:expr, $f:ident::<$M:ident>($($a:expr),*)) => {
         match $kb {
-            6 => $f::<$M, 6>($($a),*),
-            5 => $f::<$M, 5>($($a),*),
             4 => $f::<$M, 4>($($a),*),
             3 => $f::<$M, 3>($($a),*),
             2 => $f::<$M, 2>($($a),*),
@@ -367,7 +367,11 @@ fn update_tile<M: Arith, const R: usize, const C: usize>(
     // The diagonal tile's entries below the diagonal are not needed, which leaves LLVM a
     // ragged set of lanes it vectorizes badly; kept (in a register or the stack), they
     // vectorize as the other tiles do.
-    let acc = if diag { core::hint::black_box(acc) } else { acc };
+    let acc = if diag {
+        core::hint::black_box(acc)
+    } else {
+        acc
+    };
     for (r, a) in acc.iter().enumerate() {
         let row = &mut U[(k + r) * n + j..(k + r) * n + j + C];
         let from = if diag { r } else { 0 };
@@ -424,7 +428,7 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
     // failure is found at its column).
     let mut k = 0;
     while k < n {
-        let kb = (n - k).min(block_rows::<M>());
+        let kb = (n - k).min(BLOCK);
         by_rows!(kb, update_rows::<M>(H, shift, U, n, k));
         for p in k..k + kb {
             let (above, rest) = U.split_at_mut(p * n);
@@ -460,7 +464,13 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
 /// of columns j.. runs over k in j..i0), then X = -L_II^-1 T by substitution over the R rows,
 /// the diagonal block L_II^-1 and the zeros right of it.
 #[inline(always)]
-fn invert_rows<M: Arith, const R: usize>(U: &[f64], n: usize, ld: usize, out: &mut [f64], i0: usize) {
+fn invert_rows<M: Arith, const R: usize>(
+    U: &[f64],
+    n: usize,
+    ld: usize,
+    out: &mut [f64],
+    i0: usize,
+) {
     let (done, rows) = out.split_at_mut(i0 * ld);
     let mut j = 0;
     if M::WIDE {
@@ -515,13 +525,19 @@ fn invert_tile<M: Arith, const R: usize, const C: usize>(
 
 /// The body of [`invert_factor`].
 #[inline(always)]
-fn invert_factor_in<M: Arith>(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], _tmp: &mut [f64]) {
+fn invert_factor_in<M: Arith>(
+    U: &mut [f64],
+    n: usize,
+    ld: usize,
+    out: &mut [f64],
+    _tmp: &mut [f64],
+) {
     // Blocks of rows of L^-1, top down: L^-1[I][..i0] = -L_II^-1 L[I][..i0] L^-1[..i0][..i0]
     // with L[I][k] = U[k][I] (contiguous entries of U's row k).
     let U = &*U;
     let mut i0 = 0;
     while i0 < n {
-        let kb = (n - i0).min(block_rows::<M>());
+        let kb = (n - i0).min(BLOCK);
         by_rows!(kb, invert_rows::<M>(U, n, ld, out, i0));
         i0 += kb;
     }
@@ -531,7 +547,9 @@ fn invert_factor_in<M: Arith>(U: &mut [f64], n: usize, ld: usize, out: &mut [f64
 mod previous;
 
 #[cfg(any(test, feature = "bench-kernels"))]
-use previous::{cholesky_in as previous_cholesky_in, invert_factor_in as previous_invert_factor_in};
+use previous::{
+    cholesky_in as previous_cholesky_in, invert_factor_in as previous_invert_factor_in,
+};
 
 #[cfg(any(test, feature = "bench-kernels"))]
 dispatch! {
@@ -578,7 +596,14 @@ pub mod bench {
 
     /// L^-1 into `out` (row stride ld) from the factor of [`cholesky`] in U (the previous
     /// kernels use U's first two rows as scratch).
-    pub fn invert_factor(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], tmp: &mut [f64], kernel: Kernel) {
+    pub fn invert_factor(
+        U: &mut [f64],
+        n: usize,
+        ld: usize,
+        out: &mut [f64],
+        tmp: &mut [f64],
+        kernel: Kernel,
+    ) {
         match kernel {
             Kernel::Dispatched => super::invert_factor(U, n, ld, out, tmp),
             Kernel::Plain => super::invert_factor_in::<Plain>(U, n, ld, out, tmp),
@@ -789,6 +814,232 @@ mod tests {
         let ((x0, L0), (x1, L1)) = (&results[0], &results[1]);
         for (a, b) in x0.iter().zip(x1).chain(L0.iter().zip(L1)) {
             assert!((a - b).abs() <= 1e-12 * (1.0 + a.abs()), "{a} {b}");
+        }
+    }
+
+    /// Which kernels a test runs: the plain bodies (the only ones of a build without std or
+    /// off x86-64) and the dispatched ones (AVX2+FMA copies where the CPU has them).
+    const KERNELS: [bool; 2] = [true, false];
+
+    fn factor_with(plain: bool, H: &[f64], shift: f64, n: usize, U: &mut [f64]) -> Factor {
+        if plain {
+            cholesky_in::<Plain>(H, shift, n, U, 1e-14)
+        } else {
+            cholesky(H, shift, n, U, 1e-14)
+        }
+    }
+
+    fn invert_with(plain: bool, U: &mut [f64], n: usize, ld: usize, out: &mut [f64]) {
+        let mut tmp = std::vec![0.0; n];
+        if plain {
+            invert_factor_in::<Plain>(U, n, ld, out, &mut tmp);
+        } else {
+            invert_factor(U, n, ld, out, &mut tmp);
+        }
+    }
+
+    /// L (n x n, row-major) from the factor in U (L' above the diagonal, 1/L_jj on it).
+    fn factor_of(U: &[f64], n: usize) -> std::vec::Vec<f64> {
+        let mut L = std::vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..i {
+                L[i * n + j] = U[j * n + i];
+            }
+            L[i * n + i] = 1.0 / U[i * n + i];
+        }
+        L
+    }
+
+    /// Both kernels at sizes on and off the block size (four rows, tiles of four and eight
+    /// columns) and the MPCs' sizes, with the row stride of the inverse above n: the rounding
+    /// error bounds of a backward stable factorization and triangular inverse hold entry by
+    /// entry, |LL' - H - shift I| <= 2 (n + 1) eps |L||L'| and |L^-1 L - I| <= 2 (n + 1) eps
+    /// |L^-1||L| (a wrong block or tile is off by far more); U is not written below its
+    /// diagonal, L^-1 is zero above its diagonal and its row padding is not written; the
+    /// result agrees with the previous kernels (another order of the same sums).
+    #[test]
+    fn blocked_factor_and_inverse_meet_the_rounding_bounds() {
+        let eps = f64::EPSILON;
+        for (n, shift) in [
+            (1, 0.0),
+            (3, 0.0),
+            (5, 0.25),
+            (17, 0.0),
+            (61, 0.0),
+            (180, 0.0),
+            (183, 0.25),
+        ] {
+            let ld = n + 3;
+            let H = spd(n);
+            let bound = 2.0 * (n + 1) as f64 * eps;
+            for plain in KERNELS {
+                let what = if plain { "plain" } else { "dispatched" };
+                let mut U = std::vec![7.0; n * n];
+                assert_eq!(
+                    factor_with(plain, &H, shift, n, &mut U),
+                    Factor::Ok,
+                    "{what} {n}"
+                );
+                for i in 0..n {
+                    assert!(
+                        U[i * n..i * n + i].iter().all(|v| *v == 7.0),
+                        "{what} {n} {i}"
+                    );
+                }
+                let L = factor_of(&U, n);
+                for i in 0..n {
+                    for j in 0..=i {
+                        let (mut s, mut abs) = (0.0, 0.0);
+                        for k in 0..=j {
+                            s += L[i * n + k] * L[j * n + k];
+                            abs += (L[i * n + k] * L[j * n + k]).abs();
+                        }
+                        let h = H[i * n + j] + if i == j { shift } else { 0.0 };
+                        assert!(
+                            (s - h).abs() <= bound * abs,
+                            "{what} {n} LL' {i} {j} {s} {h}"
+                        );
+                    }
+                }
+                let before = U.clone();
+                let mut X = std::vec![7.0; n * ld];
+                invert_with(plain, &mut U, n, ld, &mut X);
+                assert_eq!(U, before, "{what} {n}: U changed");
+                for i in 0..n {
+                    assert!(X[i * ld + i + 1..i * ld + n].iter().all(|v| *v == 0.0));
+                    assert!(X[i * ld + n..(i + 1) * ld].iter().all(|v| *v == 7.0));
+                    for j in 0..=i {
+                        let (mut s, mut abs) = (0.0, 0.0);
+                        for k in j..=i {
+                            s += X[i * ld + k] * L[k * n + j];
+                            abs += (X[i * ld + k] * L[k * n + j]).abs();
+                        }
+                        let e = if i == j { 1.0 } else { 0.0 };
+                        assert!((s - e).abs() <= bound * abs, "{what} {n} XL {i} {j} {s}");
+                    }
+                }
+                if n <= 61 {
+                    let mut Hs = H.clone();
+                    for i in 0..n {
+                        Hs[i * n + i] += shift;
+                    }
+                    assert_inverse_factor(&X, &Hs, n, ld, 1e-9 * n as f64, what);
+                }
+                // The previous kernels on the same H.
+                let mut Up = std::vec![0.0; n * n];
+                let f = if plain {
+                    previous::cholesky_in::<Plain>(&H, shift, n, &mut Up, 1e-14)
+                } else {
+                    previous_cholesky(&H, shift, n, &mut Up, 1e-14)
+                };
+                assert_eq!(f, Factor::Ok);
+                let umax = U.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for i in 0..n {
+                    for j in i..n {
+                        let (a, b) = (U[i * n + j], Up[i * n + j]);
+                        assert!(
+                            (a - b).abs() <= 1e-11 * umax,
+                            "{what} {n} U {i} {j} {a} {b}"
+                        );
+                    }
+                }
+                let mut Xp = std::vec![0.0; n * ld];
+                let mut tmp = std::vec![0.0; n];
+                if plain {
+                    previous::invert_factor_in::<Plain>(&mut Up, n, ld, &mut Xp, &mut tmp);
+                } else {
+                    previous_invert_factor(&mut Up, n, ld, &mut Xp, &mut tmp);
+                }
+                let xmax = X[..n * ld]
+                    .iter()
+                    .take(n * ld)
+                    .fold(0.0f64, |a, v| a.max(v.abs()));
+                for i in 0..n {
+                    for j in 0..=i {
+                        let (a, b) = (X[i * ld + j], Xp[i * ld + j]);
+                        assert!(
+                            (a - b).abs() <= 1e-11 * xmax,
+                            "{what} {n} X {i} {j} {a} {b}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// H = B D B' with B unit lower triangular: the factorization's pivots are the d_j. With
+    /// d_c = -1e-10 (within rounding of a semidefinite pivot: Singular) or d_c = -0.01
+    /// (clearly negative, H_cc > 0: NotConvex) the first such column decides the outcome
+    /// (a failure of the other kind in the last column does not), and the rows before it
+    /// are the exact factor (B_jp sqrt(d_p), 1/sqrt(d_p) on the diagonal); a negative
+    /// diagonal entry of H means NotConvex.
+    #[test]
+    fn pivot_failures_are_found_at_their_column() {
+        let cases: &[(usize, &[usize])] = &[
+            (5, &[1, 3, 4]),
+            (17, &[2, 4, 7, 8, 16]),
+            (61, &[5, 30, 57, 60]),
+            (183, &[100, 181, 182]),
+        ];
+        for &(n, columns) in cases {
+            for &c in columns {
+                // Small entries (B well conditioned), B_c,c-1 = B_n-1,n-2 = 1 (H_cc > 0).
+                let b = |i: usize, j: usize| -> f64 {
+                    if j == i {
+                        1.0
+                    } else if j > i {
+                        0.0
+                    } else if j + 1 == i && (i == c || i == n - 1) {
+                        1.0
+                    } else {
+                        0.3 * libm::sin(0.7 + 1.3 * (i * n + j) as f64) / libm::sqrt(n as f64)
+                    }
+                };
+                for other_later in [false, true] {
+                    for (dc, expect) in [(-1e-10, Factor::Singular), (-0.01, Factor::NotConvex)] {
+                        let mut d: std::vec::Vec<f64> =
+                            (0..n).map(|k| 1.0 + 0.5 * libm::cos(k as f64)).collect();
+                        d[c] = dc;
+                        if other_later && c + 1 < n {
+                            d[n - 1] = if expect == Factor::Singular {
+                                -0.01
+                            } else {
+                                -1e-10
+                            };
+                        }
+                        let mut H = std::vec![0.0; n * n];
+                        for i in 0..n {
+                            for j in 0..n {
+                                H[i * n + j] = (0..n).map(|k| b(i, k) * d[k] * b(j, k)).sum();
+                            }
+                        }
+                        assert!(H[c * n + c] > 0.1);
+                        for plain in KERNELS {
+                            let mut U = std::vec![0.0; n * n];
+                            let f = factor_with(plain, &H, 0.0, n, &mut U);
+                            assert_eq!(f, expect, "{plain} n {n} column {c} {other_later}");
+                            for p in 0..c {
+                                let sd = libm::sqrt(d[p]);
+                                let u = &U[p * n..(p + 1) * n];
+                                assert!((u[p] * sd - 1.0).abs() < 1e-12, "{plain} {n} {c} {p}");
+                                for j in p + 1..n {
+                                    let e = b(j, p) * sd;
+                                    assert!((u[j] - e).abs() < 1e-12, "{plain} {n} {c} {p} {j}");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // A negative diagonal entry proves indefiniteness whatever the pivot.
+        let mut H = spd(9);
+        H[6 * 9 + 6] = -1e-300;
+        for plain in KERNELS {
+            assert_eq!(
+                factor_with(plain, &H, 0.0, 9, &mut [0.0; 81]),
+                Factor::NotConvex
+            );
         }
     }
 }

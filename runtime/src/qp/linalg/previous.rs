@@ -7,7 +7,13 @@ use super::{Arith, Factor, NEGATIVE_PIVOT};
 /// The previous body of [`super::cholesky`] (right-looking, panels of four rows, two
 /// trailing rows per pass).
 #[inline(always)]
-pub(super) fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
+pub(super) fn cholesky_in<M: Arith>(
+    H: &[f64],
+    shift: f64,
+    n: usize,
+    U: &mut [f64],
+    pivot_tol: f64,
+) -> Factor {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
     // Right-looking Cholesky on U = L' (row-major upper triangle; below its diagonal U is
     // neither written nor read): every update is a contiguous row operation. Panels of four
@@ -201,4 +207,3 @@ pub(super) fn invert_factor_in<M: Arith>(
         i += 1;
     }
 }
-
