@@ -1,6 +1,8 @@
 //! The dense factorization and the explicit inverse factor of the QP kernel at the sizes of
-//! the shipped MPCs (n = 60: C-Runner, n = 180: humanoid_3d's folded Hessian), the current
-//! and the replaced kernels side by side, each as dispatched (AVX2+FMA copies where the CPU
+//! the shipped MPCs (n = 60: C-Runner, n = 180: humanoid_3d's folded Hessian): `cholesky`
+//! alone and `cholesky_inverse` (the factor, then L^-1 and L^-T as the solver uses them; the
+//! replaced kernels with the solver's former transposition of L^-1), the current and the
+//! replaced kernels side by side, each as dispatched (AVX2+FMA copies where the CPU
 //! has them) and with the baseline arithmetic (`_plain`):
 //! `cargo bench -p mpc-runtime --features bench-kernels --bench linalg`.
 #![allow(non_snake_case)]
@@ -41,16 +43,17 @@ fn factor(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new(format!("cholesky_{name}"), n), |b| {
                 b.iter(|| black_box(kernels::cholesky(black_box(&H), n, &mut U, kernel)))
             });
-            assert!(kernels::cholesky(&H, n, &mut U, kernel));
-            let L = U.clone();
-            g.bench_function(BenchmarkId::new(format!("invert_factor_{name}"), n), |b| {
-                b.iter(|| {
-                    // The previous kernels' scratch: the first two rows of U.
-                    U[..2 * n].copy_from_slice(&L[..2 * n]);
-                    kernels::invert_factor(&mut U, n, ld, &mut out, &mut tmp, kernel);
-                    black_box(&out);
-                })
-            });
+            // The inverse factor overwrites the factor: timed with it (the solver's use).
+            g.bench_function(
+                BenchmarkId::new(format!("cholesky_inverse_{name}"), n),
+                |b| {
+                    b.iter(|| {
+                        assert!(kernels::cholesky(black_box(&H), n, &mut U, kernel));
+                        kernels::invert_factor(&mut U, n, ld, &mut out, &mut tmp, kernel);
+                        black_box(&out);
+                    })
+                },
+            );
         }
     }
     g.finish();

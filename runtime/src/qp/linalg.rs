@@ -263,8 +263,9 @@ pub(crate) enum Factor {
 }
 
 /// L^-1 of H + shift I = LL' into `out` (row-major with row stride `ld >= n`, lower
-/// triangle; columns i+1..n of row i zeroed), reading the lower triangle of H. `U` (n x n)
-/// is scratch (it receives L' on the way), `tmp` has length n.
+/// triangle; columns i+1..n of row i zeroed) and L^-T into `U` (n x n, zero below the
+/// diagonal; it holds L' on the way: [`invert_factor`]), reading the lower triangle of H;
+/// `tmp` has length n.
 pub(crate) fn cholesky_inverse(
     H: &[f64],
     shift: f64,
@@ -291,8 +292,8 @@ dispatch! {
 
 dispatch! {
     /// L^-1 into `out` (row-major with row stride `ld >= n`, lower triangle; columns i+1..n
-    /// of row i zeroed) from L' in `U` ([`cholesky`]). U is not changed (callers may treat
-    /// it as scratch, as before); `tmp` (length n) is not used.
+    /// of row i zeroed) from L' in `U` ([`cholesky`]), and L^-T into `U` (n x n row-major,
+    /// zero below the diagonal: the transpose of out's rows); `tmp` (length n) is not used.
     fn invert_factor / invert_factor_fused(U: &mut [f64], n: usize, ld: usize, out: &mut [f64], tmp: &mut [f64]) = invert_factor_in;
 }
 
@@ -465,13 +466,34 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
 /// the diagonal block L_II^-1 and the zeros right of it.
 #[inline(always)]
 fn invert_rows<M: Arith, const R: usize>(
-    U: &[f64],
+    U: &mut [f64],
     n: usize,
     ld: usize,
     out: &mut [f64],
     i0: usize,
 ) {
     let (done, rows) = out.split_at_mut(i0 * ld);
+    invert_rows_of::<M, R>(U, n, ld, done, rows, i0);
+    // Columns i0..i0+R of U (rows I of L, no longer needed) := rows I of L^-1 transposed,
+    // zero below the diagonal: U becomes L^-T.
+    for j in 0..n {
+        let dst = &mut U[j * n + i0..j * n + i0 + R];
+        for (r, v) in dst.iter_mut().enumerate() {
+            *v = if j <= i0 + r { rows[r * ld + j] } else { 0.0 };
+        }
+    }
+}
+
+/// Rows i0..i0+R of L^-1 (see [`invert_rows`]) into `rows`, the rows before them in `done`.
+#[inline(always)]
+fn invert_rows_of<M: Arith, const R: usize>(
+    U: &[f64],
+    n: usize,
+    ld: usize,
+    done: &[f64],
+    rows: &mut [f64],
+    i0: usize,
+) {
     let mut j = 0;
     if M::WIDE {
         while j + 8 <= i0 {
@@ -534,7 +556,6 @@ fn invert_factor_in<M: Arith>(
 ) {
     // Blocks of rows of L^-1, top down: L^-1[I][..i0] = -L_II^-1 L[I][..i0] L^-1[..i0][..i0]
     // with L[I][k] = U[k][I] (contiguous entries of U's row k).
-    let U = &*U;
     let mut i0 = 0;
     while i0 < n {
         let kb = (n - i0).min(BLOCK);
@@ -594,8 +615,9 @@ pub mod bench {
         f == Factor::Ok
     }
 
-    /// L^-1 into `out` (row stride ld) from the factor of [`cholesky`] in U (the previous
-    /// kernels use U's first two rows as scratch).
+    /// L^-1 into `out` (row stride ld) and L^-T into U from the factor of [`cholesky`] in U:
+    /// the previous kernels wrote only L^-1 and the solver transposed it into U, which is
+    /// done here for them.
     pub fn invert_factor(
         U: &mut [f64],
         n: usize,
@@ -607,8 +629,18 @@ pub mod bench {
         match kernel {
             Kernel::Dispatched => super::invert_factor(U, n, ld, out, tmp),
             Kernel::Plain => super::invert_factor_in::<Plain>(U, n, ld, out, tmp),
-            Kernel::PreviousDispatched => super::previous_invert_factor(U, n, ld, out, tmp),
-            Kernel::PreviousPlain => previous::invert_factor_in::<Plain>(U, n, ld, out, tmp),
+            Kernel::PreviousDispatched | Kernel::PreviousPlain => {
+                if kernel == Kernel::PreviousDispatched {
+                    super::previous_invert_factor(U, n, ld, out, tmp);
+                } else {
+                    previous::invert_factor_in::<Plain>(U, n, ld, out, tmp);
+                }
+                for k in 0..n {
+                    for j in 0..n {
+                        U[k * n + j] = out[j * ld + k];
+                    }
+                }
+            }
         }
     }
 }
@@ -854,8 +886,9 @@ mod tests {
     /// columns) and the MPCs' sizes, with the row stride of the inverse above n: the rounding
     /// error bounds of a backward stable factorization and triangular inverse hold entry by
     /// entry, |LL' - H - shift I| <= 2 (n + 1) eps |L||L'| and |L^-1 L - I| <= 2 (n + 1) eps
-    /// |L^-1||L| (a wrong block or tile is off by far more); U is not written below its
-    /// diagonal, L^-1 is zero above its diagonal and its row padding is not written; the
+    /// |L^-1||L| (a wrong block or tile is off by far more); the factorization does not
+    /// write U below its diagonal, the inverse leaves L^-T in U (exactly the transpose of
+    /// L^-1), L^-1 is zero above its diagonal and its row padding is not written; the
     /// result agrees with the previous kernels (another order of the same sums).
     #[test]
     fn blocked_factor_and_inverse_meet_the_rounding_bounds() {
@@ -901,10 +934,14 @@ mod tests {
                         );
                     }
                 }
-                let before = U.clone();
+                let factor = U.clone();
                 let mut X = std::vec![7.0; n * ld];
                 invert_with(plain, &mut U, n, ld, &mut X);
-                assert_eq!(U, before, "{what} {n}: U changed");
+                for k in 0..n {
+                    for j in 0..n {
+                        assert_eq!(U[k * n + j], X[j * ld + k], "{what} {n}: L^-T {k} {j}");
+                    }
+                }
                 for i in 0..n {
                     assert!(X[i * ld + i + 1..i * ld + n].iter().all(|v| *v == 0.0));
                     assert!(X[i * ld + n..(i + 1) * ld].iter().all(|v| *v == 7.0));
@@ -933,10 +970,10 @@ mod tests {
                     previous_cholesky(&H, shift, n, &mut Up, 1e-14)
                 };
                 assert_eq!(f, Factor::Ok);
-                let umax = U.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let umax = factor.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                 for i in 0..n {
                     for j in i..n {
-                        let (a, b) = (U[i * n + j], Up[i * n + j]);
+                        let (a, b) = (factor[i * n + j], Up[i * n + j]);
                         assert!(
                             (a - b).abs() <= 1e-11 * umax,
                             "{what} {n} U {i} {j} {a} {b}"
