@@ -1024,14 +1024,9 @@ impl Kernel<'_> {
             // Permuted, J is not triangular: Li stays scratch and hnorm_row_inv reads J.
             Factor::Ok if nb > 0 => self.li_stale = true,
             Factor::Ok if self.deferred => {}
-            Factor::Ok => {
-                // L^-T (the transpose of Jt = L^-1) for Self::hnorm_row_inv.
-                for k in 0..n {
-                    for j in 0..n {
-                        self.w.Li[k * n + j] = self.w.Jt[j * ld + k];
-                    }
-                }
-            }
+            // invert_factor left L^-T (the transpose of Jt = L^-1) in Li for
+            // Self::hnorm_row_inv.
+            Factor::Ok => {}
             Factor::NotConvex => {
                 self.w.x.fill(0.0);
                 return Err(Status::NotConvex);
@@ -1268,14 +1263,9 @@ impl Kernel<'_> {
         }
         self.deferred = false;
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        // L^-1 into Jt, L^-T into Li (for Self::hnorm_row_inv).
         invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
         let Jt = &mut *self.w.Jt;
-        // L^-T (the transpose of Jt = L^-1) for Self::hnorm_row_inv.
-        for k in 0..n {
-            for j in 0..n {
-                self.w.Li[k * n + j] = Jt[j * ld + k];
-            }
-        }
         for j in 0..n {
             Jt[j * ld + n..j * ld + nw].fill(0.0);
         }
