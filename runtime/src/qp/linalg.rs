@@ -474,12 +474,21 @@ fn invert_rows<M: Arith, const R: usize>(
 ) {
     let (done, rows) = out.split_at_mut(i0 * ld);
     invert_rows_of::<M, R>(U, n, ld, done, rows, i0);
-    // Columns i0..i0+R of U (rows I of L, no longer needed) := rows I of L^-1 transposed,
-    // zero below the diagonal: U becomes L^-T.
-    for j in 0..n {
+    // U becomes L^-T: columns i0..i0+R of rows ..i0+R (rows I of L, no longer needed) :=
+    // rows I of L^-1 transposed, and rows I of U are zeroed below the diagonal (contiguous
+    // stores; U's rows below I are not written).
+    for j in 0..i0 {
         let dst = &mut U[j * n + i0..j * n + i0 + R];
         for (r, v) in dst.iter_mut().enumerate() {
-            *v = if j <= i0 + r { rows[r * ld + j] } else { 0.0 };
+            *v = rows[r * ld + j];
+        }
+    }
+    for r in 0..R {
+        let j = i0 + r;
+        let row = &mut U[j * n..j * n + i0 + R];
+        row[..j].fill(0.0);
+        for t in r..R {
+            row[i0 + t] = rows[t * ld + j];
         }
     }
 }
