@@ -425,8 +425,8 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
     // Left-looking Cholesky by blocks of rows of U = L' (row-major upper triangle; below
     // its diagonal U is neither written nor read): rows K = k..k+kb are first set to
     // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
-    // (each entry of U written once), then factored among themselves (pivots in order: a
-    // failure is found at its column).
+    // (an entry is loaded and stored once for all the rows above it, not once per panel),
+    // then factored among themselves (pivots in order: a failure is found at its column).
     let mut k = 0;
     while k < n {
         let kb = (n - k).min(BLOCK);
