@@ -115,17 +115,17 @@ trait Arith {
     /// The register tiles of [`cholesky`] and [`invert_factor`] are eight columns wide
     /// (else four: two-lane vectors have half the registers' worth of accumulators).
     const WIDE: bool;
-    /// a b + c.
-    fn mul_add(a: f64, b: f64, c: f64) -> f64;
+    /// a b + c (fused in [`Fused`]).
+    fn madd(a: f64, b: f64, c: f64) -> f64;
     /// y += alpha x.
     fn axpy(alpha: f64, x: &[f64], y: &mut [f64]);
     /// a'b.
     fn dot(a: &[f64], b: &[f64]) -> f64;
-    /// o - c'v (the previous kernels).
-    #[cfg(any(test, feature = "bench-kernels"))]
+    /// o - c'v.
+    #[cfg_attr(not(any(test, feature = "bench-kernels")), allow(dead_code))]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
-    /// o + c'v (the previous kernels).
-    #[cfg(any(test, feature = "bench-kernels"))]
+    /// o + c'v.
+    #[cfg_attr(not(any(test, feature = "bench-kernels")), allow(dead_code))]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
     /// The square root (libm's `sqrtsd` is a legacy SSE instruction: amid AVX code it stalls).
     fn sqrt(x: f64) -> f64;
@@ -137,7 +137,7 @@ struct Plain;
 impl Arith for Plain {
     const WIDE: bool = false;
     #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
         a * b + c
     }
     #[inline(always)]
@@ -148,12 +148,10 @@ impl Arith for Plain {
     fn dot(a: &[f64], b: &[f64]) -> f64 {
         dot(a, b)
     }
-    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         o - ((c[0] * v[0] + c[1] * v[1]) + (c[2] * v[2] + c[3] * v[3]))
     }
-    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         o + ((c[0] * v[0] + c[1] * v[1]) + (c[2] * v[2] + c[3] * v[3]))
@@ -172,7 +170,7 @@ struct Fused;
 impl Arith for Fused {
     const WIDE: bool = true;
     #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
         a.mul_add(b, c)
     }
     #[inline(always)]
@@ -198,7 +196,6 @@ impl Arith for Fused {
         }
         t
     }
-    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         (-c[3]).mul_add(
@@ -206,7 +203,6 @@ impl Arith for Fused {
             (-c[2]).mul_add(v[2], (-c[1]).mul_add(v[1], (-c[0]).mul_add(v[0], o))),
         )
     }
-    #[cfg(any(test, feature = "bench-kernels"))]
     #[inline(always)]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64 {
         c[3].mul_add(
@@ -347,7 +343,7 @@ fn tile<M: Arith, const R: usize, const C: usize>(
         let b = &rb[bj..bj + C];
         for r in 0..R {
             for c in 0..C {
-                acc[r][c] = M::mul_add(a[r], b[c], acc[r][c]);
+                acc[r][c] = M::madd(a[r], b[c], acc[r][c]);
             }
         }
     }
