@@ -12,8 +12,9 @@
 //! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{
-    Factor, axpy, back_solve, cholesky, cholesky_inverse, combine_rows, dot, dot4, forward_solve,
-    invert_factor, rotate, row_products, row_squares, two_rows,
+    Factor, axpy, back_solve, block_reflect, cholesky, cholesky_inverse, combine_rows, dot, dot4,
+    forward_solve, forward_solve_rows, invert_factor, reflect_rows, rotate, row_products,
+    row_squares, two_rows,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
@@ -122,7 +123,7 @@ impl<S: Storage> QpSolver<S> {
         }
         {
             let (data, w) = storage.parts();
-            let checks: [(&'static str, usize, usize); 41] = [
+            let checks: [(&'static str, usize, usize); 42] = [
                 ("H", data.H.len(), n * n),
                 ("f", data.f.len(), n),
                 ("lb", data.lb.len(), n),
@@ -164,6 +165,7 @@ impl<S: Storage> QpSolver<S> {
                 ("rinv", w.rinv.len(), m),
                 ("hlow", w.hlow.len(), m),
                 ("dscale", w.dscale.len(), n),
+                ("blk", w.blk.len(), 4 * cap),
             ];
             for (name, got, expected) in checks {
                 if got != expected {
@@ -573,6 +575,28 @@ fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
     axpy(-s, &col[k + 1..len], &mut g[k + 1..len]);
 }
 
+/// The reflection that adds a member whose d = J'n is in `col` (the working dimension long)
+/// at position q: `col[q]` becomes alpha = -sign(d_q) |d[q..]| (R's diagonal entry) and
+/// `col[q+1..]` the reflection vector below its leading 1 (the layout of
+/// [`Kernel::add_deferred`]); returns its weight tau (0 if d[q+1..] is zero).
+fn householder_column(col: &mut [f64], q: usize) -> f64 {
+    let x0 = col[q];
+    let tail_sq: f64 = col[q + 1..].iter().map(|v| v * v).sum();
+    if tail_sq > 0.0 {
+        let norm = libm::sqrt(x0 * x0 + tail_sq);
+        let alpha = if x0 > 0.0 { -norm } else { norm };
+        let v0 = x0 - alpha;
+        col[q] = alpha;
+        for cv in &mut col[q + 1..] {
+            *cv /= v0;
+        }
+        2.0 * v0 * v0 / (v0 * v0 + tail_sq)
+    } else {
+        col[q + 1..].fill(0.0);
+        0.0
+    }
+}
+
 impl Kernel<'_> {
     fn constraint(&self, c: usize) -> Constraint {
         if c < self.n {
@@ -968,7 +992,7 @@ impl Kernel<'_> {
     /// which is what a tick without a working-set change costs); else J is formed
     /// ([`Self::materialize`]) and the solve goes on as from any start.
     fn start(&mut self, q_warm: usize, fold: bool) -> Result<bool, Status> {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         self.q = 0;
         self.nw = n;
         self.w.slot.fill(NONE);
@@ -999,17 +1023,20 @@ impl Kernel<'_> {
                 self.nfold = 0;
             }
         }
+        let mut blocked = false;
         if self.nfold == 0 && nb == 0 {
             factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
-            if factor == Factor::Ok {
-                // Deferring pays for small warm sets: each member then costs a triangular solve
-                // and the reflections before it (about q nw) instead of passes over J (about
-                // 3 (nw - q) nw); a set of n/4 members or more is built on J directly.
-                if q_warm > 0 && 4 * q_warm <= n {
-                    self.deferred = true;
-                } else {
-                    invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
-                }
+            if factor == Factor::Ok && q_warm > 0 {
+                // Deferring pays for small warm sets even one member at a time: each member
+                // then costs a triangular solve and the reflections before it (about q nw)
+                // instead of passes over J (about 3 (nw - q) nw). With hard members only the
+                // set is built four members at a time and J by blocks of reflections
+                // ([`Self::add_blocked`]), which pays for sets of any size.
+                blocked = self.hard_members(q_warm);
+                self.deferred = blocked || 4 * q_warm <= n;
+            }
+            if factor == Factor::Ok && !self.deferred {
+                invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
             }
         }
         if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
@@ -1041,7 +1068,36 @@ impl Kernel<'_> {
                 return Err(Status::NumericalError);
             }
         }
-        // Equalities first, then the warm members; dependent ones are skipped.
+        if blocked {
+            self.add_blocked(q_warm);
+        } else {
+            self.add_members(q_warm, nb)?;
+        }
+        if self.deferred {
+            self.deferred_solve();
+            let kept = self.q - self.equalities;
+            if 2 * kept >= self.usable
+                && self.most_negative_multiplier(0.0).is_none()
+                && self.violation_free()
+            {
+                return Ok(true);
+            }
+            self.materialize();
+        } else {
+            self.equality_solve();
+        }
+        while let Some(k) = self.most_negative_multiplier(0.0) {
+            self.drop_constraint(k);
+            self.equality_solve();
+        }
+        Ok(false)
+    }
+
+    /// The starting working set one member at a time: equalities first, then the usable
+    /// warm members (dependent ones are skipped); Err if an equality's slack coordinate would
+    /// exceed the capacity.
+    fn add_members(&mut self, q_warm: usize, nb: usize) -> Result<(), Status> {
+        let (n, m) = (self.n, self.m);
         for c in 0..n + m {
             if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_member(c, 1)
             {
@@ -1066,24 +1122,7 @@ impl Kernel<'_> {
                 self.add_member(c, if side > 0 { 1 } else { -1 });
             }
         }
-        if self.deferred {
-            self.deferred_solve();
-            let kept = self.q - self.equalities;
-            if 2 * kept >= self.usable
-                && self.most_negative_multiplier(0.0).is_none()
-                && self.violation_free()
-            {
-                return Ok(true);
-            }
-            self.materialize();
-        } else {
-            self.equality_solve();
-        }
-        while let Some(k) = self.most_negative_multiplier(0.0) {
-            self.drop_constraint(k);
-            self.equality_solve();
-        }
-        Ok(false)
+        Ok(())
     }
 
     /// [`Self::add_forced`], without J while the start is deferred (forming J first if the
@@ -1147,24 +1186,9 @@ impl Kernel<'_> {
         let dn: f64 = d.iter().map(|v| v * v).sum();
         let zn: f64 = d[q..].iter().map(|v| v * v).sum();
         if zn > self.s.dependency_tol * dn {
-            let x0 = d[q];
             let col = &mut self.w.R[q * ld..q * ld + nw];
-            col[..q].copy_from_slice(&d[..q]);
-            let tail_sq: f64 = d[q + 1..].iter().map(|v| v * v).sum();
-            if tail_sq > 0.0 {
-                let norm = libm::sqrt(x0 * x0 + tail_sq);
-                let alpha = if x0 > 0.0 { -norm } else { norm };
-                let v0 = x0 - alpha;
-                col[q] = alpha;
-                for (cv, dv) in col[q + 1..].iter_mut().zip(&d[q + 1..]) {
-                    *cv = dv / v0;
-                }
-                self.w.z[q] = 2.0 * v0 * v0 / (v0 * v0 + tail_sq);
-            } else {
-                col[q] = x0;
-                col[q + 1..].fill(0.0);
-                self.w.z[q] = 0.0;
-            }
+            col.copy_from_slice(d);
+            self.w.z[q] = householder_column(col, q);
             self.w.act_id[q] = c;
             self.w.act_side[q] = side;
             self.w.uact[q] = 0.0;
@@ -1172,6 +1196,133 @@ impl Kernel<'_> {
             self.set_state(c, side);
         }
         true
+    }
+
+    /// Every equality and usable warm member is a hard row or a bound (no member needs a
+    /// slack coordinate): the condition of [`Self::add_blocked`].
+    fn hard_members(&self, q_warm: usize) -> bool {
+        let (n, m) = (self.n, self.m);
+        let hard = |i: usize| !self.soft(i) || self.w.rnorm[i] == 0.0;
+        let warm = self.w.warm_id[..q_warm]
+            .iter()
+            .all(|&c| c < n || c >= n + m || hard(c - n));
+        warm && (0..m).all(|i| self.l[i] != self.u[i] || hard(i))
+    }
+
+    /// The next member of the starting working set from the cursor (next constraint to test
+    /// for an equality, next warm entry): the equalities, then the usable warm members as in
+    /// [`Self::add_members`] (counted in `usable`). `taken` are members about to be added.
+    fn next_member(
+        &mut self,
+        cursor: &mut (usize, usize),
+        q_warm: usize,
+        taken: &[(usize, i8)],
+    ) -> Option<(usize, i8)> {
+        let (n, m) = (self.n, self.m);
+        while cursor.0 < n + m {
+            let c = cursor.0;
+            cursor.0 += 1;
+            if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) {
+                return Some((c, 1));
+            }
+        }
+        while cursor.1 < q_warm {
+            let (c, side) = (self.w.warm_id[cursor.1], self.w.warm_side[cursor.1]);
+            cursor.1 += 1;
+            if c >= n + m
+                || self.state(c) != 0
+                || self.is_equality(c)
+                || taken.iter().any(|t| t.0 == c)
+            {
+                continue;
+            }
+            let (lo, hi) = self.sides(c);
+            let usable = if side > 0 { finite(lo) } else { finite(hi) };
+            if usable && (c < n || self.w.rnorm[c - n] > 0.0) {
+                self.usable += 1;
+                return Some((c, if side > 0 { 1 } else { -1 }));
+            }
+        }
+        None
+    }
+
+    /// [`Self::add_members`] for a deferred start whose members are all hard
+    /// ([`Self::hard_members`]), four members at a time: their normals s L^-1 n_c go into
+    /// R's columns q..q+4 (one blocked triangular solve each), the reflections of the members
+    /// before them are applied to the four together ([`reflect_rows`]), then each in turn
+    /// gets the reflections of the group's earlier members, the dependency test of
+    /// [`Self::add_forced`] and its reflection: the same working set, R column and layout as
+    /// [`Self::add_deferred`] member by member, in fewer passes over the data.
+    fn add_blocked(&mut self, q_warm: usize) {
+        let (n, ld, nw) = (self.n, self.cap, self.nw);
+        self.usable = 0;
+        let mut cursor = (0, 0);
+        loop {
+            let q = self.q;
+            let room = nw.saturating_sub(q).min(4);
+            let mut group = [(0usize, 0i8); 4];
+            let mut g = 0;
+            while g < room {
+                match self.next_member(&mut cursor, q_warm, &group[..g]) {
+                    Some(c) => {
+                        group[g] = c;
+                        g += 1;
+                    }
+                    None => break,
+                }
+            }
+            if g == 0 {
+                break;
+            }
+            for (r, &(c, side)) in group[..g].iter().enumerate() {
+                let s = f64::from(side);
+                let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
+                col.fill(0.0);
+                if c < n {
+                    col[c] = s;
+                } else {
+                    let i = c - n;
+                    let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+                    for (cv, a) in col.iter_mut().zip(row) {
+                        *cv = s * a;
+                    }
+                }
+            }
+            forward_solve_rows(self.w.Li, n, &mut self.w.R[q * ld..], ld, g);
+            {
+                let (V, G) = self.w.R.split_at_mut(q * ld);
+                reflect_rows(V, ld, q, &self.w.z[..q], G, g, nw);
+            }
+            for (r, &(c, side)) in group[..g].iter().enumerate() {
+                let p = self.q;
+                if q + r != p {
+                    self.w
+                        .R
+                        .copy_within((q + r) * ld..(q + r) * ld + nw, p * ld);
+                }
+                let (head, tail) = self.w.R.split_at_mut(p * ld);
+                let col = &mut tail[..nw];
+                for k in q..p {
+                    reflect(&head[k * ld..k * ld + nw], k, self.w.z[k], col);
+                }
+                let dn: f64 = col.iter().map(|v| v * v).sum();
+                let zn: f64 = col[p..].iter().map(|v| v * v).sum();
+                if zn > self.s.dependency_tol * dn {
+                    self.w.z[p] = householder_column(col, p);
+                    self.w.act_id[p] = c;
+                    self.w.act_side[p] = side;
+                    self.w.uact[p] = 0.0;
+                    self.q = p + 1;
+                    self.set_state(c, side);
+                }
+            }
+        }
+        // Members beyond the working dimension are only counted.
+        while self.next_member(&mut cursor, q_warm, &[]).is_some() {}
+        let q = self.q;
+        self.equalities = (0..q)
+            .filter(|&k| self.is_equality(self.w.act_id[k]))
+            .count();
     }
 
     /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f and x = J0 Q y by the
@@ -1284,26 +1435,12 @@ impl Kernel<'_> {
             row.fill(0.0);
             row[t] = 1.0 / libm::sqrt(self.rho[self.w.coord_row[t]]);
         }
-        // Rows k.. of Jt (columns of J) times H_k: w = Jt[k..]'v, Jt[j] -= tau v_j w.
-        for k in 0..q {
-            let tau = self.w.z[k];
-            if tau == 0.0 {
-                continue;
-            }
-            let v = &self.w.R[k * ld..k * ld + nw];
-            let w = &mut self.w.r[..nw];
-            w.copy_from_slice(&Jt[k * ld..k * ld + nw]);
-            for j in k + 1..nw {
-                if v[j] != 0.0 {
-                    axpy(v[j], &Jt[j * ld..j * ld + nw], w);
-                }
-            }
-            axpy(-tau, w, &mut Jt[k * ld..k * ld + nw]);
-            for j in k + 1..nw {
-                if v[j] != 0.0 {
-                    axpy(-tau * v[j], w, &mut Jt[j * ld..j * ld + nw]);
-                }
-            }
+        // Rows k.. of Jt (columns of J) times H_k .. H_{k+3}, four reflections per pass.
+        let mut k = 0;
+        while k < q {
+            let b = (q - k).min(4);
+            block_reflect(self.w.R, ld, k, b, &self.w.z[k..k + b], Jt, nw, self.w.blk);
+            k += b;
         }
     }
 

@@ -39,9 +39,10 @@ pub struct QpDataRef<'a> {
 /// The kernel's workspace (lengths, with W the working dimension capacity: Jt, R W*W; Li, Hf N*N;
 /// x, d, z, r, uact, act_id, act_side, warm_id, warm_side, coord_row W; zb, feff, xprev,
 /// bstate, hbound, dscale n; rnorm, rinv, rthr, rthr_h, y, rstate, slot, sl, due, hrow, hlow,
-/// fold m). Li holds L' (with 1/L_jj on the diagonal) while H is factored and while a warm
-/// start is built without J, then L^-T (the transpose of L^-1); hrow the inverse H^-1 lengths
-/// of the rows (NaN until needed); Hf the Hessian with folded soft rows.
+/// fold m; blk 4*W). Li holds L' (with 1/L_jj on the diagonal) while H is factored and while a
+/// warm start is built without J, then L^-T (the transpose of L^-1); hrow the inverse H^-1
+/// lengths of the rows (NaN until needed); Hf the Hessian with folded soft rows; blk the scratch
+/// of the blocked reflections that form J.
 #[derive(Debug)]
 pub struct Work<'a> {
     pub(crate) Jt: &'a mut [f64],
@@ -76,6 +77,7 @@ pub struct Work<'a> {
     pub(crate) rinv: &'a mut [f64],
     pub(crate) hlow: &'a mut [f64],
     pub(crate) dscale: &'a mut [f64],
+    pub(crate) blk: &'a mut [f64],
 }
 
 /// Read-only results kept in the workspace.
@@ -158,6 +160,7 @@ macro_rules! parts_impl {
                     rinv: &mut self.rinv[..],
                     hlow: &mut self.hlow[..],
                     dscale: &mut self.dscale[..],
+                    blk: $flat!(mut self.blk),
                 },
             )
         }
@@ -198,7 +201,7 @@ macro_rules! flat_array {
 
 /// Fixed-size storage for N variables, M rows and a working dimension of capacity W >= N
 /// (N plus the number of soft-row slacks one solve may bring in; W = N for hard rows only):
-/// plain arrays, no heap. Large (about 8 (3 N^2 + 2 W^2 + N M + 14 M + 5 N + 10 W) bytes): keep it in
+/// plain arrays, no heap. Large (about 8 (3 N^2 + 2 W^2 + N M + 14 M + 5 N + 14 W) bytes): keep it in
 /// a `Box`, a static or a long-lived struct.
 #[derive(Debug, Clone)]
 pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
@@ -243,6 +246,7 @@ pub struct ArrayStorage<const N: usize, const M: usize, const W: usize = N> {
     rinv: [f64; M],
     hlow: [f64; M],
     dscale: [f64; N],
+    blk: [[f64; W]; 4],
 }
 
 impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
@@ -290,6 +294,7 @@ impl<const N: usize, const M: usize, const W: usize> ArrayStorage<N, M, W> {
             rinv: [0.0; M],
             hlow: [0.0; M],
             dscale: [0.0; N],
+            blk: [[0.0; W]; 4],
         }
     }
 }
@@ -380,6 +385,7 @@ mod vec_storage {
         rinv: Vec<f64>,
         hlow: Vec<f64>,
         dscale: Vec<f64>,
+        blk: Vec<f64>,
     }
 
     impl VecStorage {
@@ -437,6 +443,7 @@ mod vec_storage {
                 rinv: vec![0.0; m],
                 hlow: vec![0.0; m],
                 dscale: vec![0.0; n],
+                blk: vec![0.0; 4 * w],
             }
         }
     }
