@@ -203,3 +203,120 @@ fn an_unrelated_warm_set_costs_at_most_a_cold_start_plus_a_budget() {
     eprintln!("{within} of {count} unrelated warm starts within cold + 10, {restarts} restarted");
     assert!(2 * within >= count, "{within} of {count}");
 }
+
+/// A problem whose optimum x* has `active` random rows active with multipliers away from
+/// zero (independent normals: a warm set close to n members), an equality row through x*,
+/// some active bounds, inactive rows, and at the end a copy of row 0 (a dependent member when
+/// both are in a warm set).
+fn many_active(rng: &mut Rng, n: usize, m: usize, active: usize) -> Problem {
+    let xs: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
+    let mut p = Problem {
+        n,
+        m: 0,
+        H: random_spd(rng, n),
+        f: vec![0.0; n],
+        lb: vec![f64::NEG_INFINITY; n],
+        ub: vec![f64::INFINITY; n],
+        A: vec![],
+        l: vec![],
+        u: vec![],
+    };
+    // Stationarity: Hx* + f + A'y + z = 0.
+    let mut g: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| p.H[i * n + j] * xs[j]).sum())
+        .collect();
+    for k in 0..m {
+        let a: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
+        let v: f64 = a.iter().zip(&xs).map(|(a, b)| a * b).sum();
+        if k == active {
+            p.push_row(&a, v, v);
+        } else if k < active {
+            let y = uniform(rng, 0.5, 2.0);
+            if k % 2 == 0 {
+                p.push_row(&a, v - uniform(rng, 0.1, 1.0), v);
+                g.iter_mut().zip(&a).for_each(|(gc, ac)| *gc += ac * y);
+            } else {
+                p.push_row(&a, v, f64::INFINITY);
+                g.iter_mut().zip(&a).for_each(|(gc, ac)| *gc -= ac * y);
+            }
+        } else {
+            p.push_row(&a, v - uniform(rng, 0.1, 1.0), v + uniform(rng, 0.1, 1.0));
+        }
+    }
+    for i in 0..n {
+        if i % 5 == 1 {
+            p.ub[i] = xs[i];
+            g[i] += uniform(rng, 0.5, 2.0);
+        } else {
+            p.lb[i] = xs[i] - uniform(rng, 0.1, 1.0);
+        }
+    }
+    p.f = g.iter().map(|v| -v).collect();
+    let (a, l, u) = (p.row(0), p.l[0], p.u[0]);
+    p.push_row(&a, l, u);
+    p
+}
+
+/// Warm sets of nearly n members (rows, bounds, an equality, a dependent copy of a member)
+/// take the blocked start ([`QpSolver::warm_blocked`]) and reach the cold solution, as
+/// accurate as the member-by-member start (the tolerances of the tests above and of
+/// qp_random.rs against clarabel), over sizes that leave remainders of the groups of four.
+#[test]
+fn large_warm_sets_are_built_blocked_and_match_cold() {
+    let mut rng = rng(14);
+    let mut ticks = 0;
+    for &(n, reps) in &[(9usize, 4usize), (30, 3), (47, 2)] {
+        for rep in 0..reps {
+            let p0 = many_active(&mut rng, n, 4 * n, n - 3);
+            let dup = p0.m - 1;
+            let mut solver = kernel(&p0, Settings::default());
+            assert_eq!(solver.solve(), Status::Solved);
+            assert!(!solver.warm_blocked());
+            let mut warm: Vec<Active> = solver.working_set().collect();
+            assert!(warm.len() + 2 >= n, "n={n}: {} members", warm.len());
+            let mut p = p0;
+            for tick in 0..3 {
+                let label = format!("n={n} rep={rep} tick={tick}");
+                // The copy of row 0 first: row 0 is then the dependent one.
+                if let Some(a) = warm.iter().find(|a| a.constraint == Constraint::Row(0)) {
+                    let side = a.side;
+                    warm.insert(
+                        0,
+                        Active {
+                            constraint: Constraint::Row(dup),
+                            side,
+                        },
+                    );
+                }
+                p = perturb(&mut rng, &p, 1e-2);
+                solver
+                    .load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u)
+                    .unwrap();
+                solver.set_working_set(&warm);
+                let st = solver.solve_warm();
+                assert!(solver.warm_blocked(), "{label}");
+                let mut cold = kernel(&p, Settings::default());
+                assert_eq!(st, cold.solve(), "{label}");
+                assert_eq!(st, Status::Solved, "{label}");
+                for (a, b) in solver.x().iter().zip(cold.x()) {
+                    assert!(
+                        (a - b).abs() <= 1e-8 * (1.0 + b.abs()),
+                        "{label}: {a} vs {b}"
+                    );
+                }
+                let kkt = kkt_residual(&p, solver.x(), solver.row_duals(), solver.bound_duals());
+                assert!(kkt < 1e-9, "{label}: KKT {kkt:e}");
+                let (rst, _, objr) = clarabel(&p);
+                assert_eq!(rst, RefStatus::Solved, "{label}");
+                let obj = solver.objective();
+                assert!(
+                    (obj - objr).abs() <= 1e-8 * (1.0 + objr.abs()),
+                    "{label}: objective {obj} vs clarabel {objr}"
+                );
+                warm = solver.working_set().collect();
+                ticks += 1;
+            }
+        }
+    }
+    assert_eq!(ticks, 27);
+}

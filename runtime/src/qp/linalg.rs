@@ -689,4 +689,4 @@ mod tests {
 
 // The blocked warm start's kernels (a separate file, after the dispatch! macro they use).
 mod blocked;
-pub(crate) use blocked::{block_reflect, forward_solve_rows, reflect_rows};
+pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};

@@ -13,7 +13,7 @@
 
 use super::linalg::{
     Factor, axpy, back_solve, block_reflect, cholesky, cholesky_inverse, combine_rows, dot, dot4,
-    forward_solve, forward_solve_rows, invert_factor, reflect_rows, rotate, row_products,
+    forward_solve, forward_solve_four, invert_factor, reflect_four, rotate, row_products,
     row_squares, two_rows,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
@@ -106,6 +106,8 @@ pub struct QpSolver<S: Storage> {
     restarted: bool,
     /// Folded rows the last solve unfolded in place.
     unfolded: usize,
+    /// The last solve built its warm working set four members at a time.
+    blocked: bool,
     status: Status,
     objective: f64,
 }
@@ -189,6 +191,7 @@ impl<S: Storage> QpSolver<S> {
             cold_iterations: None,
             restarted: false,
             unfolded: 0,
+            blocked: false,
             status: Status::Unsolved,
             objective: f64::NAN,
         })
@@ -315,6 +318,12 @@ impl<S: Storage> QpSolver<S> {
     pub fn unfolded_in_place(&self) -> usize {
         self.unfolded
     }
+    /// The last solve built its warm working set without J, four members at a time, and
+    /// formed J (if it was needed) by blocks of four reflections: the path of a warm start
+    /// whose members are all hard rows or bounds and that folded no soft row.
+    pub fn warm_blocked(&self) -> bool {
+        self.blocked
+    }
     /// The last [`Self::solve_warm`] abandoned its working set and restarted cold.
     pub fn warm_restarted(&self) -> bool {
         self.restarted
@@ -421,6 +430,7 @@ impl<S: Storage> QpSolver<S> {
             usable: 0,
             nfold: 0,
             unfolded: 0,
+            blocked: false,
             li_stale: false,
             restarted: false,
             deferred: false,
@@ -450,6 +460,7 @@ impl<S: Storage> QpSolver<S> {
         self.cold_iterations = k.cold_est;
         self.restarted = k.restarted;
         self.unfolded = k.unfolded;
+        self.blocked = k.blocked;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
             _ => k.objective(),
@@ -482,6 +493,8 @@ struct Kernel<'a> {
     /// Folded rows given their slack coordinate in place during this solve
     /// ([`Kernel::unfold_wrong`]).
     unfolded: usize,
+    /// A start of this solve was built by [`Kernel::add_blocked`].
+    blocked: bool,
     /// Li no longer is the inverse factor of the Hessian in use (a row was unfolded in place):
     /// [`Kernel::hnorm_row_inv`] reads J instead.
     li_stale: bool,
@@ -581,7 +594,7 @@ fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
 /// [`Kernel::add_deferred`]); returns its weight tau (0 if d[q+1..] is zero).
 fn householder_column(col: &mut [f64], q: usize) -> f64 {
     let x0 = col[q];
-    let tail_sq: f64 = col[q + 1..].iter().map(|v| v * v).sum();
+    let tail_sq = dot(&col[q + 1..], &col[q + 1..]);
     if tail_sq > 0.0 {
         let norm = libm::sqrt(x0 * x0 + tail_sq);
         let alpha = if x0 > 0.0 { -norm } else { norm };
@@ -1069,6 +1082,7 @@ impl Kernel<'_> {
             }
         }
         if blocked {
+            self.blocked = true;
             self.add_blocked(q_warm);
         } else {
             self.add_members(q_warm, nb)?;
@@ -1274,24 +1288,29 @@ impl Kernel<'_> {
             if g == 0 {
                 break;
             }
+            // The group's normals s n_c interleaved in blk (a missing member is zero and stays
+            // so), L^-1 and the reflections so far applied to all four at once.
+            let G = &mut self.w.blk[..4 * nw];
+            G.fill(0.0);
             for (r, &(c, side)) in group[..g].iter().enumerate() {
                 let s = f64::from(side);
-                let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
-                col.fill(0.0);
                 if c < n {
-                    col[c] = s;
+                    G[4 * c + r] = s;
                 } else {
                     let i = c - n;
                     let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
-                    for (cv, a) in col.iter_mut().zip(row) {
-                        *cv = s * a;
+                    for (gt, a) in G.chunks_exact_mut(4).zip(row) {
+                        gt[r] = s * a;
                     }
                 }
             }
-            forward_solve_rows(self.w.Li, n, &mut self.w.R[q * ld..], ld, g);
-            {
-                let (V, G) = self.w.R.split_at_mut(q * ld);
-                reflect_rows(V, ld, q, &self.w.z[..q], G, g, nw);
+            forward_solve_four(self.w.Li, n, G);
+            reflect_four(self.w.R, ld, q, &self.w.z[..q], G, nw);
+            for r in 0..g {
+                let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
+                for (cv, gt) in col.iter_mut().zip(G.chunks_exact(4)) {
+                    *cv = gt[r];
+                }
             }
             for (r, &(c, side)) in group[..g].iter().enumerate() {
                 let p = self.q;
@@ -1305,8 +1324,8 @@ impl Kernel<'_> {
                 for k in q..p {
                     reflect(&head[k * ld..k * ld + nw], k, self.w.z[k], col);
                 }
-                let dn: f64 = col.iter().map(|v| v * v).sum();
-                let zn: f64 = col[p..].iter().map(|v| v * v).sum();
+                let dn = dot(col, col);
+                let zn = dot(&col[p..], &col[p..]);
                 if zn > self.s.dependency_tol * dn {
                     self.w.z[p] = householder_column(col, p);
                     self.w.act_id[p] = c;

@@ -33,157 +33,158 @@ impl MulAdd for Fused {
 }
 
 dispatch! {
-    /// y = L^-1 y in place for the first `rows` rows of `Y` (row stride `ld`, each `n` long),
-    /// with L' in `U` ([`super::cholesky`]): the pivots four at a time, then one pass over the
-    /// rest of y per four pivots (the leading zeros of each y are skipped).
-    fn forward_solve_rows / forward_solve_rows_fused(U: &[f64], n: usize, Y: &mut [f64], ld: usize, rows: usize) = forward_solve_rows_in;
+    /// y = L^-1 y in place for four vectors y stored interleaved (`G[4 t + l]` is entry t of
+    /// vector l, `G` 4 n long), with L' in `U` ([`super::cholesky`]): every operation acts on
+    /// the four at once, the pivots four at a time with one pass over the rest of the vectors
+    /// per four pivots (leading entries zero in all four are skipped).
+    fn forward_solve_four / forward_solve_four_fused(U: &[f64], n: usize, G: &mut [f64]) = forward_solve_four_in;
 }
 
 #[inline(always)]
-fn forward_solve_rows_in<M: MulAdd>(U: &[f64], n: usize, Y: &mut [f64], ld: usize, rows: usize) {
-    for r in 0..rows {
-        let y = &mut Y[r * ld..r * ld + n];
-        let mut j = y.iter().position(|v| *v != 0.0).unwrap_or(n);
-        while j < n {
-            let jb = (n - j).min(4);
-            // The pivots j..j + jb and their updates among themselves.
-            for i in j..j + jb {
-                let row = &U[i * n..(i + 1) * n];
-                let yi = y[i] * row[i];
-                y[i] = yi;
-                for t in i + 1..j + jb {
-                    y[t] = M::mul_add(-yi, row[t], y[t]);
+fn forward_solve_four_in<M: MulAdd>(U: &[f64], n: usize, G: &mut [f64]) {
+    let G = &mut G[..4 * n];
+    let mut j = G.iter().position(|v| *v != 0.0).map_or(n, |p| p / 4);
+    while j + 4 <= n {
+        let lane = |G: &[f64], i: usize| [G[4 * i], G[4 * i + 1], G[4 * i + 2], G[4 * i + 3]];
+        let (mut p0, mut p1, mut p2, mut p3) =
+            (lane(G, j), lane(G, j + 1), lane(G, j + 2), lane(G, j + 3));
+        let u = |k: usize| &U[(j + k) * n..(j + k + 1) * n];
+        let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
+        for l in 0..4 {
+            p0[l] *= u0[j];
+        }
+        for l in 0..4 {
+            p1[l] = M::mul_add(-u0[j + 1], p0[l], p1[l]) * u1[j + 1];
+        }
+        for l in 0..4 {
+            p2[l] = M::mul_add(-u1[j + 2], p1[l], M::mul_add(-u0[j + 2], p0[l], p2[l])) * u2[j + 2];
+        }
+        for l in 0..4 {
+            p3[l] = M::mul_add(
+                -u2[j + 3],
+                p2[l],
+                M::mul_add(-u1[j + 3], p1[l], M::mul_add(-u0[j + 3], p0[l], p3[l])),
+            ) * u3[j + 3];
+        }
+        G[4 * j..4 * j + 4].copy_from_slice(&p0);
+        G[4 * j + 4..4 * j + 8].copy_from_slice(&p1);
+        G[4 * j + 8..4 * j + 12].copy_from_slice(&p2);
+        G[4 * j + 12..4 * j + 16].copy_from_slice(&p3);
+        let lo = j + 4;
+        // Four entries per step (see [`reflect_four_in`]), each one four-lane operation.
+        let mut rows = G[4 * lo..].chunks_exact_mut(16);
+        let mut t = lo;
+        for g in &mut rows {
+            for e in 0..4 {
+                let c = [u0[t + e], u1[t + e], u2[t + e], u3[t + e]];
+                let ge = &mut g[4 * e..4 * e + 4];
+                for l in 0..4 {
+                    ge[l] = M::sub4(ge[l], c, [p0[l], p1[l], p2[l], p3[l]]);
                 }
             }
-            let lo = j + jb;
-            if jb == 4 && lo < n {
-                let len = n - lo;
-                let u = |p: usize| &U[(j + p) * n + lo..(j + p) * n + lo + len];
-                let (a, b, e, d) = (u(0), u(1), u(2), u(3));
-                let c = [y[j], y[j + 1], y[j + 2], y[j + 3]];
-                let o = &mut y[lo..lo + len];
-                for t in 0..len {
-                    o[t] = M::sub4(o[t], c, [a[t], b[t], e[t], d[t]]);
-                }
+            t += 4;
+        }
+        for g in rows.into_remainder().chunks_exact_mut(4) {
+            let c = [u0[t], u1[t], u2[t], u3[t]];
+            for l in 0..4 {
+                g[l] = M::sub4(g[l], c, [p0[l], p1[l], p2[l], p3[l]]);
             }
-            j = lo;
+            t += 1;
+        }
+        j = lo;
+    }
+    for i in j..n {
+        let row = &U[i * n..(i + 1) * n];
+        let mut p = [G[4 * i], G[4 * i + 1], G[4 * i + 2], G[4 * i + 3]];
+        for l in 0..4 {
+            p[l] *= row[i];
+        }
+        G[4 * i..4 * i + 4].copy_from_slice(&p);
+        for (g, &a) in G[4 * (i + 1)..].chunks_exact_mut(4).zip(&row[i + 1..]) {
+            for l in 0..4 {
+                g[l] = M::mul_add(-a, p[l], g[l]);
+            }
         }
     }
 }
 
 dispatch! {
     /// Applies the reflections H_0 .. H_{nref-1} of `V` (module docs; weights `tau`) in turn
-    /// to each of the first `rows` rows of `G` (row stride `ld`, each `len` long): g = H_k g.
-    /// Four rows share each pass over v_k.
-    fn reflect_rows / reflect_rows_fused(V: &[f64], ld: usize, nref: usize, tau: &[f64], G: &mut [f64], rows: usize, len: usize) = reflect_rows_in;
+    /// to four vectors stored interleaved (as in [`forward_solve_four`], `G` 4 len long):
+    /// g = H_k g, the four at once.
+    fn reflect_four / reflect_four_fused(V: &[f64], ld: usize, nref: usize, tau: &[f64], G: &mut [f64], len: usize) = reflect_four_in;
 }
 
 #[inline(always)]
-fn reflect_rows_in<M: MulAdd>(
+fn reflect_four_in<M: MulAdd>(
     V: &[f64],
     ld: usize,
     nref: usize,
     tau: &[f64],
     G: &mut [f64],
-    rows: usize,
     len: usize,
 ) {
-    let mut r = 0;
-    while r + 4 <= rows {
-        let block = &mut G[r * ld..];
-        let (g0, rest) = block.split_at_mut(ld);
-        let (g1, rest) = rest.split_at_mut(ld);
-        let (g2, g3) = rest.split_at_mut(ld);
-        let mut g = [
-            &mut g0[..len],
-            &mut g1[..len],
-            &mut g2[..len],
-            &mut g3[..len],
-        ];
-        for k in 0..nref.min(len) {
-            let tk = tau[k];
-            if tk == 0.0 {
-                continue;
+    let G = &mut G[..4 * len];
+    for k in 0..nref.min(len) {
+        let tk = tau[k];
+        if tk == 0.0 {
+            continue;
+        }
+        let v = &V[k * ld + k + 1..k * ld + len];
+        let (head, tail) = G.split_at_mut(4 * (k + 1));
+        let gk = &mut head[4 * k..];
+        // s = g_k + v'g[k+1..] per vector, four partial sums over t.
+        let (mut a0, mut a1, mut a2, mut a3) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        let blocks = tail.chunks_exact(16).zip(v.chunks_exact(4));
+        for (g, w) in blocks {
+            for l in 0..4 {
+                a0[l] = M::mul_add(w[0], g[l], a0[l]);
             }
-            let v = &V[k * ld + k + 1..k * ld + len];
-            let s = dot_four::<M>(
-                v,
-                [
-                    &g[0][k + 1..],
-                    &g[1][k + 1..],
-                    &g[2][k + 1..],
-                    &g[3][k + 1..],
-                ],
-            );
-            let mut c = [0.0; 4];
-            for p in 0..4 {
-                c[p] = tk * (g[p][k] + s[p]);
-                g[p][k] -= c[p];
+            for l in 0..4 {
+                a1[l] = M::mul_add(w[1], g[4 + l], a1[l]);
             }
-            let [y0, y1, y2, y3] = &mut g;
-            let m = v.len();
-            let (y0, y1, y2, y3) = (
-                &mut y0[k + 1..k + 1 + m],
-                &mut y1[k + 1..k + 1 + m],
-                &mut y2[k + 1..k + 1 + m],
-                &mut y3[k + 1..k + 1 + m],
-            );
-            for t in 0..m {
-                let vt = v[t];
-                y0[t] = M::mul_add(-c[0], vt, y0[t]);
-                y1[t] = M::mul_add(-c[1], vt, y1[t]);
-                y2[t] = M::mul_add(-c[2], vt, y2[t]);
-                y3[t] = M::mul_add(-c[3], vt, y3[t]);
+            for l in 0..4 {
+                a2[l] = M::mul_add(w[2], g[8 + l], a2[l]);
+            }
+            for l in 0..4 {
+                a3[l] = M::mul_add(w[3], g[12 + l], a3[l]);
             }
         }
-        r += 4;
-    }
-    for r in r..rows {
-        let g = &mut G[r * ld..r * ld + len];
-        for k in 0..nref.min(len) {
-            let tk = tau[k];
-            if tk == 0.0 {
-                continue;
+        let done = 4 * (v.len() / 4);
+        for (g, &w) in tail[4 * done..].chunks_exact(4).zip(&v[done..]) {
+            for l in 0..4 {
+                a0[l] = M::mul_add(w, g[l], a0[l]);
             }
-            let v = &V[k * ld + k + 1..k * ld + len];
-            let c = tk * (g[k] + M::dot(v, &g[k + 1..]));
-            g[k] -= c;
-            M::axpy(-c, v, &mut g[k + 1..]);
         }
-    }
-}
-
-/// v'g_p for four rows g_p at least as long as v (four lanes per row).
-#[inline(always)]
-fn dot_four<M: MulAdd>(v: &[f64], g: [&[f64]; 4]) -> [f64; 4] {
-    let m = v.len();
-    let [a, b, c, d] = g.map(|x| &x[..m]);
-    let mut s = [[0.0f64; 4]; 4];
-    let quads = m / 4;
-    for q in 0..quads {
-        let o = 4 * q;
-        let (vv, aa, bb, cc, dd) = (
-            &v[o..o + 4],
-            &a[o..o + 4],
-            &b[o..o + 4],
-            &c[o..o + 4],
-            &d[o..o + 4],
-        );
+        let mut c = [0.0f64; 4];
         for l in 0..4 {
-            s[0][l] = M::mul_add(vv[l], aa[l], s[0][l]);
-            s[1][l] = M::mul_add(vv[l], bb[l], s[1][l]);
-            s[2][l] = M::mul_add(vv[l], cc[l], s[2][l]);
-            s[3][l] = M::mul_add(vv[l], dd[l], s[3][l]);
+            c[l] = tk * (gk[l] + ((a0[l] + a1[l]) + (a2[l] + a3[l])));
+            gk[l] -= c[l];
+        }
+        // Four entries per step: a group of 16 is too wide for the loop vectorizer, which
+        // would otherwise transpose the lanes; each entry is one four-lane operation.
+        let mut blocks = tail.chunks_exact_mut(16);
+        for (g, w) in (&mut blocks).zip(v.chunks_exact(4)) {
+            for l in 0..4 {
+                g[l] = M::mul_add(-w[0], c[l], g[l]);
+            }
+            for l in 0..4 {
+                g[4 + l] = M::mul_add(-w[1], c[l], g[4 + l]);
+            }
+            for l in 0..4 {
+                g[8 + l] = M::mul_add(-w[2], c[l], g[8 + l]);
+            }
+            for l in 0..4 {
+                g[12 + l] = M::mul_add(-w[3], c[l], g[12 + l]);
+            }
+        }
+        let rest = blocks.into_remainder();
+        for (g, &w) in rest.chunks_exact_mut(4).zip(&v[done..]) {
+            for l in 0..4 {
+                g[l] = M::mul_add(-w, c[l], g[l]);
+            }
         }
     }
-    let mut out = s.map(|x| (x[0] + x[2]) + (x[1] + x[3]));
-    for t in 4 * quads..m {
-        out[0] = M::mul_add(v[t], a[t], out[0]);
-        out[1] = M::mul_add(v[t], b[t], out[1]);
-        out[2] = M::mul_add(v[t], c[t], out[2]);
-        out[3] = M::mul_add(v[t], d[t], out[3]);
-    }
-    out
 }
 
 dispatch! {
@@ -356,6 +357,11 @@ mod tests {
         (V, tau)
     }
 
+    /// Lane l of four interleaved vectors.
+    fn lane(G: &[f64], l: usize) -> std::vec::Vec<f64> {
+        G.chunks_exact(4).map(|t| t[l]).collect()
+    }
+
     fn reflect_one(V: &[f64], ld: usize, k: usize, tau: f64, g: &mut [f64]) {
         let len = g.len();
         let mut s = g[k];
@@ -378,45 +384,48 @@ mod tests {
         let mut U = std::vec![0.0; n * n];
         assert_eq!(cholesky(&H, 0.0, n, &mut U, 1e-14), Factor::Ok);
         for plain in [true, false] {
-            for rows in [1, 4, 6] {
-                let mut Y = std::vec![0.0; rows * ld];
-                for r in 0..rows {
-                    for j in r.min(3)..n {
-                        Y[r * ld + j] = ((r * 3 + j * 7) % 5) as f64 - 2.0;
+            // Four vectors interleaved, the last zero (a group of three members), leading zeros.
+            let mut G = std::vec![0.0; 4 * n];
+            for t in 0..n {
+                for l in 0..3 {
+                    if t >= l {
+                        G[4 * t + l] = ((l * 3 + t * 7) % 5) as f64 - 2.0;
                     }
                 }
-                let mut want = Y.clone();
-                for r in 0..rows {
-                    forward_solve(&U, n, &mut want[r * ld..r * ld + n]);
-                }
-                if plain {
-                    forward_solve_rows_in::<Plain>(&U, n, &mut Y, ld, rows);
-                } else {
-                    forward_solve_rows(&U, n, &mut Y, ld, rows);
-                }
-                for (a, b) in Y.iter().zip(&want) {
+            }
+            let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+            for w in &mut want {
+                forward_solve(&U, n, w);
+            }
+            if plain {
+                forward_solve_four_in::<Plain>(&U, n, &mut G);
+            } else {
+                forward_solve_four(&U, n, &mut G);
+            }
+            for (l, w) in want.iter().enumerate() {
+                for (a, b) in lane(&G, l).iter().zip(w) {
                     assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
                 }
             }
             let (len, count) = (9, 7);
             let (V, tau) = reflections(ld, len, count);
-            for rows in [3, 4, 5] {
-                let mut G = std::vec![0.0; rows * ld];
-                for (i, g) in G.iter_mut().enumerate() {
-                    *g = ((i * 11) % 7) as f64 - 3.0;
+            let mut G = std::vec![0.0; 4 * len];
+            for (i, g) in G.iter_mut().enumerate() {
+                *g = ((i * 11) % 7) as f64 - 3.0;
+            }
+            let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+            for w in &mut want {
+                for k in 0..count {
+                    reflect_one(&V, ld, k, tau[k], w);
                 }
-                let mut want = G.clone();
-                for r in 0..rows {
-                    for k in 0..count {
-                        reflect_one(&V, ld, k, tau[k], &mut want[r * ld..r * ld + len]);
-                    }
-                }
-                if plain {
-                    reflect_rows_in::<Plain>(&V, ld, count, &tau, &mut G, rows, len);
-                } else {
-                    reflect_rows(&V, ld, count, &tau, &mut G, rows, len);
-                }
-                for (a, b) in G.iter().zip(&want) {
+            }
+            if plain {
+                reflect_four_in::<Plain>(&V, ld, count, &tau, &mut G, len);
+            } else {
+                reflect_four(&V, ld, count, &tau, &mut G, len);
+            }
+            for (l, w) in want.iter().enumerate() {
+                for (a, b) in lane(&G, l).iter().zip(w) {
                     assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
                 }
             }
