@@ -690,3 +690,7 @@ mod tests {
 // The blocked warm start's kernels (a separate file, after the dispatch! macro they use).
 mod blocked;
 pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};
+
+// A fused copy of the rows' H^-1 length (a separate file, as above).
+mod vector;
+pub(crate) use vector::lower_row_norm;

@@ -13,8 +13,8 @@
 
 use super::linalg::{
     Factor, axpy, back_solve, block_reflect, cholesky, cholesky_inverse, combine_rows, dot, dot4,
-    forward_solve, forward_solve_four, invert_factor, reflect_four, rotate, row_products,
-    row_squares, two_rows,
+    forward_solve, forward_solve_four, invert_factor, lower_row_norm, reflect_four, rotate,
+    row_products, row_squares, two_rows,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
@@ -2227,32 +2227,9 @@ impl Kernel<'_> {
             return hinv;
         }
         // |L^-1 a|^2 with L^-1 a = sum_k a_k (column k of L^-1), over the support of a.
-        // Li holds L^-T: its row k is column k of L^-1, zero before k, so four columns from
-        // k on per pass over y.
         let n = self.n;
-        let (A, Li) = (self.A, &*self.w.Li);
-        let row = &A[i * n..i * n + self.row_len[i].min(n)];
-        let y = &mut self.w.r[..n];
-        y.fill(0.0);
-        let quads = row.len() / 4;
-        for b in 0..quads {
-            let k = 4 * b;
-            let c = [row[k], row[k + 1], row[k + 2], row[k + 3]];
-            let col = |t: usize| &Li[(k + t) * n + k..(k + t + 1) * n];
-            let cols = y[k..]
-                .iter_mut()
-                .zip(col(0))
-                .zip(col(1))
-                .zip(col(2))
-                .zip(col(3));
-            for ((((yj, a), b), e), d) in cols {
-                *yj += (c[0] * a + c[1] * b) + (c[2] * e + c[3] * d);
-            }
-        }
-        for (k, &ak) in row.iter().enumerate().skip(4 * quads) {
-            axpy(ak, &Li[k * n + k..(k + 1) * n], &mut y[k..]);
-        }
-        let mut ss = dot(y, y);
+        let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+        let mut ss = lower_row_norm(self.w.Li, n, row, &mut self.w.r[..n]);
         if self.soft(i) {
             ss += 1.0 / self.rho[i];
         }
