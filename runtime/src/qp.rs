@@ -51,7 +51,10 @@
 //! J). If then every multiplier is >= 0 and no constraint is violated, that is the solution
 //! and neither J nor L^-1 is formed: a tick without a working-set change costs the
 //! factorization, a triangular solve per member and one pass over the rows. Else J is formed
-//! from the reflections and the solve goes on as from any start.
+//! from the reflections and the solve goes on as from any start. When every member is a bound
+//! or a hard row, the members are reduced four at a time and J is formed by blocks of four
+//! reflections, at any size of the set ([`QpSolver::warm_blocked`]); a set with soft members
+//! is built member by member, without J only below n/4 members.
 //!
 //! # Arithmetic
 //!
