@@ -1,0 +1,468 @@
+//! Kernels of the blocked warm start ([`super::super::solver`]): the starting working set's
+//! normals are reduced four at a time and J is formed by blocks of four reflections, instead
+//! of one member and one reflection at a time.
+//!
+//! Reflections use the layout of the deferred start: reflection k of a row-major matrix `V`
+//! with row stride `ld` is `H_k = I - tau_k v_k v_k'` with `v_k = e_k + V[k][k+1..len]` (zero
+//! before k).
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+use super::Fused;
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+use super::fused;
+use super::{Arith, Plain};
+
+/// A multiply-add `a b + c` in the arithmetic of [`Arith`] (fused in the AVX2+FMA copies).
+trait MulAdd: Arith {
+    fn mul_add(a: f64, b: f64, c: f64) -> f64;
+}
+
+impl MulAdd for Plain {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+impl MulAdd for Fused {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+dispatch! {
+    /// y = L^-1 y in place for four vectors y stored interleaved (`G[4 t + l]` is entry t of
+    /// vector l, `G` 4 n long), with L' in `U` ([`super::cholesky`]): every operation acts on
+    /// the four at once, the pivots four at a time with one pass over the rest of the vectors
+    /// per four pivots (leading entries zero in all four are skipped).
+    fn forward_solve_four / forward_solve_four_fused(U: &[f64], n: usize, G: &mut [f64]) = forward_solve_four_in;
+}
+
+#[inline(always)]
+fn forward_solve_four_in<M: MulAdd>(U: &[f64], n: usize, G: &mut [f64]) {
+    let G = &mut G[..4 * n];
+    let mut j = G.iter().position(|v| *v != 0.0).map_or(n, |p| p / 4);
+    while j + 4 <= n {
+        let lane = |G: &[f64], i: usize| [G[4 * i], G[4 * i + 1], G[4 * i + 2], G[4 * i + 3]];
+        let (mut p0, mut p1, mut p2, mut p3) =
+            (lane(G, j), lane(G, j + 1), lane(G, j + 2), lane(G, j + 3));
+        let u = |k: usize| &U[(j + k) * n..(j + k + 1) * n];
+        let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
+        for l in 0..4 {
+            p0[l] *= u0[j];
+        }
+        for l in 0..4 {
+            p1[l] = M::mul_add(-u0[j + 1], p0[l], p1[l]) * u1[j + 1];
+        }
+        for l in 0..4 {
+            p2[l] = M::mul_add(-u1[j + 2], p1[l], M::mul_add(-u0[j + 2], p0[l], p2[l])) * u2[j + 2];
+        }
+        for l in 0..4 {
+            p3[l] = M::mul_add(
+                -u2[j + 3],
+                p2[l],
+                M::mul_add(-u1[j + 3], p1[l], M::mul_add(-u0[j + 3], p0[l], p3[l])),
+            ) * u3[j + 3];
+        }
+        G[4 * j..4 * j + 4].copy_from_slice(&p0);
+        G[4 * j + 4..4 * j + 8].copy_from_slice(&p1);
+        G[4 * j + 8..4 * j + 12].copy_from_slice(&p2);
+        G[4 * j + 12..4 * j + 16].copy_from_slice(&p3);
+        let lo = j + 4;
+        // Four entries per step (see [`reflect_four_in`]), each one four-lane operation.
+        let mut rows = G[4 * lo..].chunks_exact_mut(16);
+        let mut t = lo;
+        for g in &mut rows {
+            for e in 0..4 {
+                let c = [u0[t + e], u1[t + e], u2[t + e], u3[t + e]];
+                let ge = &mut g[4 * e..4 * e + 4];
+                for l in 0..4 {
+                    ge[l] = M::sub4(ge[l], c, [p0[l], p1[l], p2[l], p3[l]]);
+                }
+            }
+            t += 4;
+        }
+        for g in rows.into_remainder().chunks_exact_mut(4) {
+            let c = [u0[t], u1[t], u2[t], u3[t]];
+            for l in 0..4 {
+                g[l] = M::sub4(g[l], c, [p0[l], p1[l], p2[l], p3[l]]);
+            }
+            t += 1;
+        }
+        j = lo;
+    }
+    for i in j..n {
+        let row = &U[i * n..(i + 1) * n];
+        let mut p = [G[4 * i], G[4 * i + 1], G[4 * i + 2], G[4 * i + 3]];
+        for l in 0..4 {
+            p[l] *= row[i];
+        }
+        G[4 * i..4 * i + 4].copy_from_slice(&p);
+        for (g, &a) in G[4 * (i + 1)..].chunks_exact_mut(4).zip(&row[i + 1..]) {
+            for l in 0..4 {
+                g[l] = M::mul_add(-a, p[l], g[l]);
+            }
+        }
+    }
+}
+
+dispatch! {
+    /// Applies the reflections H_0 .. H_{nref-1} of `V` (module docs; weights `tau`) in turn
+    /// to four vectors stored interleaved (as in [`forward_solve_four`], `G` 4 len long):
+    /// g = H_k g, the four at once.
+    fn reflect_four / reflect_four_fused(V: &[f64], ld: usize, nref: usize, tau: &[f64], G: &mut [f64], len: usize) = reflect_four_in;
+}
+
+#[inline(always)]
+fn reflect_four_in<M: MulAdd>(
+    V: &[f64],
+    ld: usize,
+    nref: usize,
+    tau: &[f64],
+    G: &mut [f64],
+    len: usize,
+) {
+    let G = &mut G[..4 * len];
+    for k in 0..nref.min(len) {
+        let tk = tau[k];
+        if tk == 0.0 {
+            continue;
+        }
+        let v = &V[k * ld + k + 1..k * ld + len];
+        let (head, tail) = G.split_at_mut(4 * (k + 1));
+        let gk = &mut head[4 * k..];
+        // s = g_k + v'g[k+1..] per vector, four partial sums over t.
+        let (mut a0, mut a1, mut a2, mut a3) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        let blocks = tail.chunks_exact(16).zip(v.chunks_exact(4));
+        for (g, w) in blocks {
+            for l in 0..4 {
+                a0[l] = M::mul_add(w[0], g[l], a0[l]);
+            }
+            for l in 0..4 {
+                a1[l] = M::mul_add(w[1], g[4 + l], a1[l]);
+            }
+            for l in 0..4 {
+                a2[l] = M::mul_add(w[2], g[8 + l], a2[l]);
+            }
+            for l in 0..4 {
+                a3[l] = M::mul_add(w[3], g[12 + l], a3[l]);
+            }
+        }
+        let done = 4 * (v.len() / 4);
+        for (g, &w) in tail[4 * done..].chunks_exact(4).zip(&v[done..]) {
+            for l in 0..4 {
+                a0[l] = M::mul_add(w, g[l], a0[l]);
+            }
+        }
+        let mut c = [0.0f64; 4];
+        for l in 0..4 {
+            c[l] = tk * (gk[l] + ((a0[l] + a1[l]) + (a2[l] + a3[l])));
+            gk[l] -= c[l];
+        }
+        // Four entries per step: a group of 16 is too wide for the loop vectorizer, which
+        // would otherwise transpose the lanes; each entry is one four-lane operation.
+        let mut blocks = tail.chunks_exact_mut(16);
+        for (g, w) in (&mut blocks).zip(v.chunks_exact(4)) {
+            for l in 0..4 {
+                g[l] = M::mul_add(-w[0], c[l], g[l]);
+            }
+            for l in 0..4 {
+                g[4 + l] = M::mul_add(-w[1], c[l], g[4 + l]);
+            }
+            for l in 0..4 {
+                g[8 + l] = M::mul_add(-w[2], c[l], g[8 + l]);
+            }
+            for l in 0..4 {
+                g[12 + l] = M::mul_add(-w[3], c[l], g[12 + l]);
+            }
+        }
+        let rest = blocks.into_remainder();
+        for (g, &w) in rest.chunks_exact_mut(4).zip(&v[done..]) {
+            for l in 0..4 {
+                g[l] = M::mul_add(-w, c[l], g[l]);
+            }
+        }
+    }
+}
+
+dispatch! {
+    /// Applies the reflections H_k0 .. H_{k0+b-1} of `V` (module docs; weights tau[..b], b <= 4)
+    /// in turn to the rows k0..len of the row-major `Mt` (row stride `ld`, rows `len` long): as
+    /// one block, rows_new = (I - Y T' Y') rows with Y = [v_k0 .. v_{k0+b-1}] and T the
+    /// upper triangular factor of H_k0 .. H_{k0+b-1} = I - Y T Y', so every row of Mt is read
+    /// twice and written once per four reflections. `W` (4 len) is scratch.
+    fn block_reflect / block_reflect_fused(V: &[f64], ld: usize, k0: usize, b: usize, tau: &[f64], Mt: &mut [f64], len: usize, W: &mut [f64]) = block_reflect_in;
+}
+
+#[inline(always)]
+fn block_reflect_in<M: MulAdd>(
+    V: &[f64],
+    ld: usize,
+    k0: usize,
+    b: usize,
+    tau: &[f64],
+    Mt: &mut [f64],
+    len: usize,
+    W: &mut [f64],
+) {
+    let b = b.min(4).min(len.saturating_sub(k0));
+    if b == 0 {
+        return;
+    }
+    // T: T[i][i] = tau_i, T[..i][i] = -tau_i T[..i][..i] (Y[:, ..i]' v_i).
+    let mut T = [[0.0f64; 4]; 4];
+    for i in 0..b {
+        let ki = k0 + i;
+        let vi = &V[ki * ld + ki + 1..ki * ld + len];
+        let mut y = [0.0f64; 4];
+        for (l, yl) in y.iter_mut().enumerate().take(i) {
+            let kl = k0 + l;
+            let vl = &V[kl * ld..kl * ld + len];
+            // v_l'v_i = v_l[ki] (v_i[ki] = 1) + the tails.
+            *yl = vl[ki] + M::dot(&vl[ki + 1..], vi);
+        }
+        for l in 0..i {
+            let mut s = 0.0;
+            for p in l..i {
+                s += T[l][p] * y[p];
+            }
+            T[l][i] = -tau[i] * s;
+        }
+        T[i][i] = tau[i];
+    }
+    // Coefficient of row j in v_{k0+i}.
+    let coef = |j: usize| -> [f64; 4] {
+        let mut c = [0.0f64; 4];
+        for (i, ci) in c.iter_mut().enumerate().take(b) {
+            let k = k0 + i;
+            *ci = if j == k {
+                1.0
+            } else if j > k {
+                V[k * ld + j]
+            } else {
+                0.0
+            };
+        }
+        c
+    };
+    let W = &mut W[..4 * len];
+    W.fill(0.0);
+    {
+        let (w01, w23) = W.split_at_mut(2 * len);
+        let (w0, w1) = w01.split_at_mut(len);
+        let (w2, w3) = w23.split_at_mut(len);
+        // W = Y' rows, four rows of Mt per pass, two rows of W at a time.
+        let mut j = k0;
+        while j + 4 <= len {
+            let c = [coef(j), coef(j + 1), coef(j + 2), coef(j + 3)];
+            let ci = |i: usize| [c[0][i], c[1][i], c[2][i], c[3][i]];
+            let m = |p: usize| &Mt[(j + p) * ld..(j + p) * ld + len];
+            let (m0, m1, m2, m3) = (m(0), m(1), m(2), m(3));
+            for (wa, wb, ca, cb) in [
+                (&mut *w0, &mut *w1, ci(0), ci(1)),
+                (&mut *w2, &mut *w3, ci(2), ci(3)),
+            ] {
+                let (wa, wb) = (&mut wa[..len], &mut wb[..len]);
+                for t in 0..len {
+                    let mv = [m0[t], m1[t], m2[t], m3[t]];
+                    wa[t] = M::add4(wa[t], ca, mv);
+                    wb[t] = M::add4(wb[t], cb, mv);
+                }
+            }
+            j += 4;
+        }
+        while j < len {
+            let c = coef(j);
+            let mj = &Mt[j * ld..j * ld + len];
+            for (w, &cv) in [&mut *w0, &mut *w1, &mut *w2, &mut *w3].into_iter().zip(&c) {
+                if cv != 0.0 {
+                    M::axpy(cv, mj, w);
+                }
+            }
+            j += 1;
+        }
+        // W = T' W, column by column.
+        for t in 0..len {
+            let v = [w0[t], w1[t], w2[t], w3[t]];
+            w0[t] = T[0][0] * v[0];
+            w1[t] = T[0][1] * v[0] + T[1][1] * v[1];
+            w2[t] = (T[0][2] * v[0] + T[1][2] * v[1]) + T[2][2] * v[2];
+            w3[t] = (T[0][3] * v[0] + T[1][3] * v[1]) + (T[2][3] * v[2] + T[3][3] * v[3]);
+        }
+    }
+    // rows -= Y W, two rows of Mt per pass over W.
+    let (w01, w23) = W.split_at(2 * len);
+    let (w0, w1) = w01.split_at(len);
+    let (w2, w3) = w23.split_at(len);
+    let mut j = k0;
+    while j < len {
+        if j + 1 < len {
+            let (c0, c1) = (coef(j), coef(j + 1));
+            let (r0, r1) = Mt[j * ld..(j + 1) * ld + len].split_at_mut(ld);
+            let (r0, r1) = (&mut r0[..len], &mut r1[..len]);
+            for t in 0..len {
+                let wv = [w0[t], w1[t], w2[t], w3[t]];
+                r0[t] = M::sub4(r0[t], c0, wv);
+                r1[t] = M::sub4(r1[t], c1, wv);
+            }
+            j += 2;
+            continue;
+        }
+        let c0 = coef(j);
+        let r0 = &mut Mt[j * ld..j * ld + len];
+        for t in 0..len {
+            r0[t] = M::sub4(r0[t], c0, [w0[t], w1[t], w2[t], w3[t]]);
+        }
+        j += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::qp::linalg::{Factor, cholesky, forward_solve};
+
+    fn spd(n: usize) -> std::vec::Vec<f64> {
+        let mut H = std::vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let v = ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5;
+                H[i * n + j] += v;
+                H[j * n + i] += v;
+            }
+            H[i * n + i] += n as f64;
+        }
+        H
+    }
+
+    /// Reflections of 9-long vectors in the deferred layout (rows of V, stride ld).
+    fn reflections(
+        ld: usize,
+        len: usize,
+        count: usize,
+    ) -> (std::vec::Vec<f64>, std::vec::Vec<f64>) {
+        let mut V = std::vec![0.0; count * ld];
+        let mut tau = std::vec![0.0; count];
+        for k in 0..count {
+            let mut ss = 1.0;
+            for j in k + 1..len {
+                let v = (((k * 5 + j * 13) % 17) as f64 / 17.0 - 0.5) * 0.8;
+                V[k * ld + j] = v;
+                ss += v * v;
+            }
+            tau[k] = if k == 2 { 0.0 } else { 2.0 / ss };
+        }
+        (V, tau)
+    }
+
+    /// Lane l of four interleaved vectors.
+    fn lane(G: &[f64], l: usize) -> std::vec::Vec<f64> {
+        G.chunks_exact(4).map(|t| t[l]).collect()
+    }
+
+    fn reflect_one(V: &[f64], ld: usize, k: usize, tau: f64, g: &mut [f64]) {
+        let len = g.len();
+        let mut s = g[k];
+        for j in k + 1..len {
+            s += V[k * ld + j] * g[j];
+        }
+        s *= tau;
+        g[k] -= s;
+        for j in k + 1..len {
+            g[j] -= s * V[k * ld + j];
+        }
+    }
+
+    /// Every kernel against the one-at-a-time arithmetic, in the plain and dispatched copies,
+    /// with row counts and lengths that leave remainders of the blocks of four.
+    #[test]
+    fn blocked_kernels_match_one_at_a_time() {
+        let (n, ld) = (11, 13);
+        let H = spd(n);
+        let mut U = std::vec![0.0; n * n];
+        assert_eq!(cholesky(&H, 0.0, n, &mut U, 1e-14), Factor::Ok);
+        for plain in [true, false] {
+            // Four vectors interleaved, the last zero (a group of three members), leading zeros.
+            let mut G = std::vec![0.0; 4 * n];
+            for t in 0..n {
+                for l in 0..3 {
+                    if t >= l {
+                        G[4 * t + l] = ((l * 3 + t * 7) % 5) as f64 - 2.0;
+                    }
+                }
+            }
+            let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+            for w in &mut want {
+                forward_solve(&U, n, w);
+            }
+            if plain {
+                forward_solve_four_in::<Plain>(&U, n, &mut G);
+            } else {
+                forward_solve_four(&U, n, &mut G);
+            }
+            for (l, w) in want.iter().enumerate() {
+                for (a, b) in lane(&G, l).iter().zip(w) {
+                    assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
+                }
+            }
+            let (len, count) = (9, 7);
+            let (V, tau) = reflections(ld, len, count);
+            let mut G = std::vec![0.0; 4 * len];
+            for (i, g) in G.iter_mut().enumerate() {
+                *g = ((i * 11) % 7) as f64 - 3.0;
+            }
+            let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+            for w in &mut want {
+                for k in 0..count {
+                    reflect_one(&V, ld, k, tau[k], w);
+                }
+            }
+            if plain {
+                reflect_four_in::<Plain>(&V, ld, count, &tau, &mut G, len);
+            } else {
+                reflect_four(&V, ld, count, &tau, &mut G, len);
+            }
+            for (l, w) in want.iter().enumerate() {
+                for (a, b) in lane(&G, l).iter().zip(w) {
+                    assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
+                }
+            }
+            // Blocks of 4 and 3 reflections (one with tau = 0) on the rows of a 9 x 9 matrix.
+            let mut Mt = std::vec![0.0; len * ld];
+            for (i, v) in Mt.iter_mut().enumerate() {
+                *v = ((i * 5) % 9) as f64 - 4.0;
+            }
+            let mut want = Mt.clone();
+            for k in 0..count {
+                // Rows k.. of Mt times H_k: w = rows' v, row_j -= tau v_j w.
+                let mut w = std::vec![0.0; len];
+                for j in k..len {
+                    let vj = if j == k { 1.0 } else { V[k * ld + j] };
+                    for t in 0..len {
+                        w[t] += vj * want[j * ld + t];
+                    }
+                }
+                for j in k..len {
+                    let vj = if j == k { 1.0 } else { V[k * ld + j] };
+                    for t in 0..len {
+                        want[j * ld + t] -= tau[k] * vj * w[t];
+                    }
+                }
+            }
+            let mut W = std::vec![0.0; 4 * len];
+            for k0 in [0, 4] {
+                let b = (count - k0).min(4);
+                if plain {
+                    block_reflect_in::<Plain>(&V, ld, k0, b, &tau[k0..], &mut Mt, len, &mut W);
+                } else {
+                    block_reflect(&V, ld, k0, b, &tau[k0..], &mut Mt, len, &mut W);
+                }
+            }
+            for (a, b) in Mt.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} {b}");
+            }
+        }
+    }
+}
