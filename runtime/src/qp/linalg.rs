@@ -122,10 +122,8 @@ trait Arith {
     /// a'b.
     fn dot(a: &[f64], b: &[f64]) -> f64;
     /// o - c'v.
-    #[cfg_attr(not(any(test, feature = "bench-kernels")), allow(dead_code))]
     fn sub4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
     /// o + c'v.
-    #[cfg_attr(not(any(test, feature = "bench-kernels")), allow(dead_code))]
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
     /// The square root (libm's `sqrtsd` is a legacy SSE instruction: amid AVX code it stalls).
     fn sqrt(x: f64) -> f64;

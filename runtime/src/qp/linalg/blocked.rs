@@ -12,26 +12,6 @@ use super::Fused;
 use super::fused;
 use super::{Arith, Plain};
 
-/// A multiply-add `a b + c` in the arithmetic of [`Arith`] (fused in the AVX2+FMA copies).
-trait MulAdd: Arith {
-    fn mul_add(a: f64, b: f64, c: f64) -> f64;
-}
-
-impl MulAdd for Plain {
-    #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a * b + c
-    }
-}
-
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-impl MulAdd for Fused {
-    #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a.mul_add(b, c)
-    }
-}
-
 dispatch! {
     /// y = L^-1 y in place for four vectors y stored interleaved (`G[4 t + l]` is entry t of
     /// vector l, `G` 4 n long), with L' in `U` ([`super::cholesky`]): every operation acts on
@@ -41,7 +21,7 @@ dispatch! {
 }
 
 #[inline(always)]
-fn forward_solve_four_in<M: MulAdd>(U: &[f64], n: usize, G: &mut [f64]) {
+fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
     let G = &mut G[..4 * n];
     let mut j = G.iter().position(|v| *v != 0.0).map_or(n, |p| p / 4);
     while j + 4 <= n {
@@ -54,16 +34,16 @@ fn forward_solve_four_in<M: MulAdd>(U: &[f64], n: usize, G: &mut [f64]) {
             p0[l] *= u0[j];
         }
         for l in 0..4 {
-            p1[l] = M::mul_add(-u0[j + 1], p0[l], p1[l]) * u1[j + 1];
+            p1[l] = M::madd(-u0[j + 1], p0[l], p1[l]) * u1[j + 1];
         }
         for l in 0..4 {
-            p2[l] = M::mul_add(-u1[j + 2], p1[l], M::mul_add(-u0[j + 2], p0[l], p2[l])) * u2[j + 2];
+            p2[l] = M::madd(-u1[j + 2], p1[l], M::madd(-u0[j + 2], p0[l], p2[l])) * u2[j + 2];
         }
         for l in 0..4 {
-            p3[l] = M::mul_add(
+            p3[l] = M::madd(
                 -u2[j + 3],
                 p2[l],
-                M::mul_add(-u1[j + 3], p1[l], M::mul_add(-u0[j + 3], p0[l], p3[l])),
+                M::madd(-u1[j + 3], p1[l], M::madd(-u0[j + 3], p0[l], p3[l])),
             ) * u3[j + 3];
         }
         G[4 * j..4 * j + 4].copy_from_slice(&p0);
@@ -102,7 +82,7 @@ fn forward_solve_four_in<M: MulAdd>(U: &[f64], n: usize, G: &mut [f64]) {
         G[4 * i..4 * i + 4].copy_from_slice(&p);
         for (g, &a) in G[4 * (i + 1)..].chunks_exact_mut(4).zip(&row[i + 1..]) {
             for l in 0..4 {
-                g[l] = M::mul_add(-a, p[l], g[l]);
+                g[l] = M::madd(-a, p[l], g[l]);
             }
         }
     }
@@ -116,7 +96,7 @@ dispatch! {
 }
 
 #[inline(always)]
-fn reflect_four_in<M: MulAdd>(
+fn reflect_four_in<M: Arith>(
     V: &[f64],
     ld: usize,
     nref: usize,
@@ -138,22 +118,22 @@ fn reflect_four_in<M: MulAdd>(
         let blocks = tail.chunks_exact(16).zip(v.chunks_exact(4));
         for (g, w) in blocks {
             for l in 0..4 {
-                a0[l] = M::mul_add(w[0], g[l], a0[l]);
+                a0[l] = M::madd(w[0], g[l], a0[l]);
             }
             for l in 0..4 {
-                a1[l] = M::mul_add(w[1], g[4 + l], a1[l]);
+                a1[l] = M::madd(w[1], g[4 + l], a1[l]);
             }
             for l in 0..4 {
-                a2[l] = M::mul_add(w[2], g[8 + l], a2[l]);
+                a2[l] = M::madd(w[2], g[8 + l], a2[l]);
             }
             for l in 0..4 {
-                a3[l] = M::mul_add(w[3], g[12 + l], a3[l]);
+                a3[l] = M::madd(w[3], g[12 + l], a3[l]);
             }
         }
         let done = 4 * (v.len() / 4);
         for (g, &w) in tail[4 * done..].chunks_exact(4).zip(&v[done..]) {
             for l in 0..4 {
-                a0[l] = M::mul_add(w, g[l], a0[l]);
+                a0[l] = M::madd(w, g[l], a0[l]);
             }
         }
         let mut c = [0.0f64; 4];
@@ -166,22 +146,22 @@ fn reflect_four_in<M: MulAdd>(
         let mut blocks = tail.chunks_exact_mut(16);
         for (g, w) in (&mut blocks).zip(v.chunks_exact(4)) {
             for l in 0..4 {
-                g[l] = M::mul_add(-w[0], c[l], g[l]);
+                g[l] = M::madd(-w[0], c[l], g[l]);
             }
             for l in 0..4 {
-                g[4 + l] = M::mul_add(-w[1], c[l], g[4 + l]);
+                g[4 + l] = M::madd(-w[1], c[l], g[4 + l]);
             }
             for l in 0..4 {
-                g[8 + l] = M::mul_add(-w[2], c[l], g[8 + l]);
+                g[8 + l] = M::madd(-w[2], c[l], g[8 + l]);
             }
             for l in 0..4 {
-                g[12 + l] = M::mul_add(-w[3], c[l], g[12 + l]);
+                g[12 + l] = M::madd(-w[3], c[l], g[12 + l]);
             }
         }
         let rest = blocks.into_remainder();
         for (g, &w) in rest.chunks_exact_mut(4).zip(&v[done..]) {
             for l in 0..4 {
-                g[l] = M::mul_add(-w, c[l], g[l]);
+                g[l] = M::madd(-w, c[l], g[l]);
             }
         }
     }
@@ -197,7 +177,7 @@ dispatch! {
 }
 
 #[inline(always)]
-fn block_reflect_in<M: MulAdd>(
+fn block_reflect_in<M: Arith>(
     V: &[f64],
     ld: usize,
     k0: usize,
