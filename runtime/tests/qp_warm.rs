@@ -210,21 +210,9 @@ fn an_unrelated_warm_set_costs_at_most_a_cold_start_plus_a_budget() {
 /// both are in a warm set).
 fn many_active(rng: &mut Rng, n: usize, m: usize, active: usize) -> Problem {
     let xs: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
-    let mut p = Problem {
-        n,
-        m: 0,
-        H: random_spd(rng, n),
-        f: vec![0.0; n],
-        lb: vec![f64::NEG_INFINITY; n],
-        ub: vec![f64::INFINITY; n],
-        A: vec![],
-        l: vec![],
-        u: vec![],
-    };
+    let mut p = Problem::free(n, random_spd(rng, n));
     // Stationarity: Hx* + f + A'y + z = 0.
-    let mut g: Vec<f64> = (0..n)
-        .map(|i| (0..n).map(|j| p.H[i * n + j] * xs[j]).sum())
-        .collect();
+    let mut g = p.hx(&xs);
     for k in 0..m {
         let a: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
         let v: f64 = a.iter().zip(&xs).map(|(a, b)| a * b).sum();

@@ -39,6 +39,27 @@ impl Problem {
         }
         v
     }
+    /// No rows, no bounds, f = 0: the start of a problem built around a chosen optimum.
+    pub fn free(n: usize, H: Vec<f64>) -> Problem {
+        Problem {
+            n,
+            m: 0,
+            H,
+            f: vec![0.0; n],
+            lb: vec![f64::NEG_INFINITY; n],
+            ub: vec![f64::INFINITY; n],
+            A: vec![],
+            l: vec![],
+            u: vec![],
+        }
+    }
+    /// H x.
+    pub fn hx(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        (0..n)
+            .map(|i| (0..n).map(|j| self.H[i * n + j] * x[j]).sum())
+            .collect()
+    }
     pub fn row_value(&self, i: usize, x: &[f64]) -> f64 {
         (0..self.n).map(|j| self.A[i * self.n + j] * x[j]).sum()
     }
@@ -156,21 +177,9 @@ pub fn random_problem(rng: &mut Rng, n: usize, m: usize, shape: Shape) -> Proble
 pub fn degenerate_problem(rng: &mut Rng, n: usize, m: usize, active: usize) -> (Problem, Vec<f64>) {
     let H = random_spd(rng, n);
     let xs: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
-    let mut p = Problem {
-        n,
-        m: 0,
-        H,
-        f: vec![0.0; n],
-        lb: vec![f64::NEG_INFINITY; n],
-        ub: vec![f64::INFINITY; n],
-        A: vec![],
-        l: vec![],
-        u: vec![],
-    };
+    let mut p = Problem::free(n, H);
     // Stationarity: Hx* + f + A'y + z = 0.
-    let mut g: Vec<f64> = (0..n)
-        .map(|i| (0..n).map(|j| p.H[i * n + j] * xs[j]).sum())
-        .collect();
+    let mut g = p.hx(&xs);
     // A few parent rows; the active rows are combinations of them, so they are dependent.
     let parents = (n / 2).max(1);
     let base: Vec<Vec<f64>> = (0..parents)
