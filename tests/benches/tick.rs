@@ -28,75 +28,11 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use criterion::Criterion;
-use mpc_codegen::equivalence::{load_params, next_tick};
-use mpc_runtime::mpc::{MpcStatus, PredictiveSolver};
+use mpc_codegen::equivalence::load_params;
+use mpc_runtime::mpc::MpcStatus;
 use mpc_spec::Spec;
 use mpc_spec::condensed::CondensedQp;
-use mpc_spec::params::TickParams;
-use mpc_spec::random::{InstanceOptions, seeded_params};
-
-/// Random starting instances per spec.
-const SEQUENCES: usize = 4;
-/// Warm ticks after each starting instance.
-const TICKS: usize = 8;
-/// Seed of the instance family.
-const SEED: u64 = 2024;
-/// Control period between two ticks of a sequence, s (the `equivalence` harness's).
-const CONTROL_DT: f64 = 1e-3;
-
-/// A committed generated solver, with access to its fixed-size parameter struct.
-trait Generated: PredictiveSolver + 'static {
-    type Params: Clone;
-    fn boxed() -> Box<Self>;
-    fn fixed_params(&mut self) -> &mut Self::Params;
-}
-
-macro_rules! generated {
-    ($($module:ident),*) => {$(
-        impl Generated for mpc_generated::$module::Solver {
-            type Params = mpc_generated::$module::Params;
-            fn boxed() -> Box<Self> {
-                Box::new(mpc_generated::$module::Solver::new().expect("solver"))
-            }
-            fn fixed_params(&mut self) -> &mut Self::Params {
-                &mut self.params
-            }
-        }
-    )*};
-}
-
-generated!(c_runner_sea, c_runner_vea, humanoid_3d);
-
-/// One tick sequence: the dynamic instances and the same as the solver's fixed parameters.
-struct Sequence<P> {
-    ticks: Vec<TickParams>,
-    fixed: Vec<P>,
-}
-
-fn sequences<S: Generated>(spec: &Spec, solver: &mut S) -> Vec<Sequence<S::Params>> {
-    (0..SEQUENCES)
-        .map(|index| {
-            let mut ticks = vec![seeded_params(
-                spec,
-                SEED,
-                index as u64,
-                &InstanceOptions::default(),
-            )];
-            for _ in 0..TICKS {
-                let next = next_tick(ticks.last().expect("non-empty"), CONTROL_DT);
-                ticks.push(next);
-            }
-            let fixed = ticks
-                .iter()
-                .map(|p| {
-                    assert!(load_params(solver, p), "parameter sizes match the solver");
-                    solver.fixed_params().clone()
-                })
-                .collect();
-            Sequence { ticks, fixed }
-        })
-        .collect()
-}
+use mpc_tests::tick_sequences::{Generated, Sequence, TICKS, sequences};
 
 /// Statuses, iterations and agreement with the reference over the measured set.
 fn summary<S: Generated>(

@@ -8,65 +8,23 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use mpc_codegen::equivalence::{load_params, next_tick};
-use mpc_runtime::mpc::PredictiveSolver;
 use mpc_spec::Spec;
-use mpc_spec::random::{InstanceOptions, seeded_params};
-
-const SEQUENCES: usize = 4;
-const TICKS: usize = 8;
-const SEED: u64 = 2024;
-const CONTROL_DT: f64 = 1e-3;
-
-trait Generated: PredictiveSolver + 'static {
-    type Params: Clone;
-    fn boxed() -> Box<Self>;
-    fn fixed_params(&mut self) -> &mut Self::Params;
-}
-
-macro_rules! generated {
-    ($($module:ident),*) => {$(
-        impl Generated for mpc_generated::$module::Solver {
-            type Params = mpc_generated::$module::Params;
-            fn boxed() -> Box<Self> {
-                Box::new(mpc_generated::$module::Solver::new().expect("solver"))
-            }
-            fn fixed_params(&mut self) -> &mut Self::Params {
-                &mut self.params
-            }
-        }
-    )*};
-}
-
-generated!(c_runner_sea, c_runner_vea, humanoid_3d);
+use mpc_tests::tick_sequences::{Generated, SEQUENCES, TICKS, sequences};
 
 fn run<S: Generated>(file: &str, mode: &str, rounds: usize) {
     let path = format!("{}/../specs/{file}.json", env!("CARGO_MANIFEST_DIR"));
     let spec = Spec::load(&path).expect("shipped spec is valid");
     let mut solver = S::boxed();
-    let seqs: Vec<Vec<S::Params>> = (0..SEQUENCES)
-        .map(|index| {
-            let mut p = seeded_params(&spec, SEED, index as u64, &InstanceOptions::default());
-            (0..=TICKS)
-                .map(|t| {
-                    if t > 0 {
-                        p = next_tick(&p, CONTROL_DT);
-                    }
-                    assert!(load_params(solver.as_mut(), &p));
-                    solver.fixed_params().clone()
-                })
-                .collect()
-        })
-        .collect();
+    let seqs = sequences(&spec, solver.as_mut());
     let (mut total, mut ticks, mut iters) = (Duration::ZERO, 0usize, 0usize);
     let mut per_round = Vec::with_capacity(rounds);
     for _ in 0..rounds {
         let round_start = total;
         for seq in &seqs {
             solver.reset_warm_start();
-            solver.fixed_params().clone_from(&seq[0]);
+            solver.fixed_params().clone_from(&seq.fixed[0]);
             solver.solve();
-            for fixed in &seq[1..] {
+            for fixed in &seq.fixed[1..] {
                 if mode == "warm_same" {
                     solver.fixed_params().clone_from(fixed);
                     solver.solve();
