@@ -107,8 +107,6 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())
 }
 
-/// Native vs explicit (kernel and clarabel): x, slacks, objective, augmented KKT and
-/// y_i = rho_i s_i. Returns (iterations native, iterations explicit) when solved.
 /// The warm solve `qp` of `sp` with f moved by `df` equals a cold solve of the same problem
 /// (capacity `w`): x and slacks to 1e-8, row duals to 1e-7, objective to 1e-10.
 fn matches_cold(qp: &QpSolver<VecStorage>, sp: &Soft, w: usize, df: &[f64], tick: usize) {
@@ -132,6 +130,33 @@ fn matches_cold(qp: &QpSolver<VecStorage>, sp: &Soft, w: usize, df: &[f64], tick
     );
 }
 
+/// The solve `qp` of `sp` with f moved by `df` satisfies the KKT conditions of the explicit
+/// problem (slacks as variables) to 1e-9, and every soft row's multiplier is rho_i s_i;
+/// returns that explicit problem.
+fn augmented_kkt_holds(qp: &QpSolver<VecStorage>, sp: &Soft, df: &[f64], tick: usize) -> Problem {
+    let mut ex = sp.explicit();
+    for (f, d) in ex.f.iter_mut().zip(df) {
+        *f += d;
+    }
+    let soft = sp.soft_rows();
+    let mut xa = qp.x().to_vec();
+    xa.extend(soft.iter().map(|&i| qp.slacks()[i]));
+    let mut z = qp.bound_duals().to_vec();
+    z.resize(ex.n, 0.0);
+    let kkt = kkt_residual(&ex, &xa, qp.row_duals(), &z);
+    assert!(kkt < 1e-9, "tick {tick}: augmented KKT residual {kkt:e}");
+    for &i in &soft {
+        let (y, s) = (qp.row_duals()[i], qp.slacks()[i]);
+        assert!(
+            (y - sp.rho[i] * s).abs() <= 1e-12 * (1.0 + y.abs()),
+            "tick {tick}"
+        );
+    }
+    ex
+}
+
+/// Native vs explicit (kernel and clarabel): x, slacks, objective, augmented KKT and
+/// y_i = rho_i s_i. Returns (iterations native, iterations explicit) when solved.
 fn check(sp: &Soft, label: &str) -> Option<(usize, usize)> {
     let (n, m) = (sp.p.n, sp.p.m);
     let soft = sp.soft_rows();
@@ -562,24 +587,7 @@ fn folded_soft_warm_members_match_cold() {
             folded += 1;
         }
         matches_cold(&qp, &sp, 2 * N + M, &df, tick);
-        let mut ex = sp.explicit();
-        for (f, d) in ex.f.iter_mut().zip(&df) {
-            *f += d;
-        }
-        let soft = sp.soft_rows();
-        let mut xa = qp.x().to_vec();
-        xa.extend(soft.iter().map(|&i| qp.slacks()[i]));
-        let mut z = qp.bound_duals().to_vec();
-        z.resize(ex.n, 0.0);
-        let kkt = kkt_residual(&ex, &xa, qp.row_duals(), &z);
-        assert!(kkt < 1e-9, "tick {tick}: augmented KKT residual {kkt:e}");
-        for &i in &soft {
-            let (y, s) = (qp.row_duals()[i], qp.slacks()[i]);
-            assert!(
-                (y - sp.rho[i] * s).abs() <= 1e-12 * (1.0 + y.abs()),
-                "tick {tick}"
-            );
-        }
+        augmented_kkt_holds(&qp, &sp, &df, tick);
     }
     assert!(soft_members > 20, "soft rows rarely active: {soft_members}");
     assert!(
@@ -635,10 +643,7 @@ fn wrong_sign_folded_rows_unfold_in_place_and_match_cold() {
             }
         }
         matches_cold(&qp, &sp, 2 * N + M, &df, tick);
-        let mut ex = sp.explicit();
-        for (f, d) in ex.f.iter_mut().zip(&df) {
-            *f += d;
-        }
+        let ex = augmented_kkt_holds(&qp, &sp, &df, tick);
         let (rst, _, objr) = clarabel(&ex);
         assert_eq!(rst, RefStatus::Solved, "tick {tick}: clarabel");
         assert!(
@@ -646,20 +651,6 @@ fn wrong_sign_folded_rows_unfold_in_place_and_match_cold() {
             "tick {tick}: objective {} vs clarabel {objr}",
             qp.objective()
         );
-        let soft = sp.soft_rows();
-        let mut xa = qp.x().to_vec();
-        xa.extend(soft.iter().map(|&i| qp.slacks()[i]));
-        let mut z = qp.bound_duals().to_vec();
-        z.resize(ex.n, 0.0);
-        let kkt = kkt_residual(&ex, &xa, qp.row_duals(), &z);
-        assert!(kkt < 1e-9, "tick {tick}: augmented KKT residual {kkt:e}");
-        for &i in &soft {
-            let (y, s) = (qp.row_duals()[i], qp.slacks()[i]);
-            assert!(
-                (y - sp.rho[i] * s).abs() <= 1e-12 * (1.0 + y.abs()),
-                "tick {tick}"
-            );
-        }
     }
     eprintln!(
         "unfolded in place: {unfolded_rows} rows in {unfolded_ticks} of 60 ticks, \
