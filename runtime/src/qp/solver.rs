@@ -1198,11 +1198,7 @@ impl Kernel<'_> {
             let col = &mut self.w.R[q * ld..q * ld + nw];
             col.copy_from_slice(d);
             self.w.z[q] = householder_column(col, q);
-            self.w.act_id[q] = c;
-            self.w.act_side[q] = side;
-            self.w.uact[q] = 0.0;
-            self.q = q + 1;
-            self.set_state(c, side);
+            self.push_member(c, side, 0.0);
         }
         true
     }
@@ -1323,11 +1319,7 @@ impl Kernel<'_> {
                 let zn = dot(&col[p..], &col[p..]);
                 if zn > self.s.dependency_tol * dn {
                     self.w.z[p] = householder_column(col, p);
-                    self.w.act_id[p] = c;
-                    self.w.act_side[p] = side;
-                    self.w.uact[p] = 0.0;
-                    self.q = p + 1;
-                    self.set_state(c, side);
+                    self.push_member(c, side, 0.0);
                 }
             }
         }
@@ -2326,6 +2318,13 @@ impl Kernel<'_> {
             self.w.d[q] = alpha;
         }
         self.w.R[q * ld..q * ld + q + 1].copy_from_slice(&self.w.d[..q + 1]);
+        self.push_member(c, side, mult);
+    }
+
+    /// Records c (on `side`, multiplier `mult`) as the next member of the working set, whose
+    /// column of R the caller has written.
+    fn push_member(&mut self, c: usize, side: i8, mult: f64) {
+        let q = self.q;
         self.w.act_id[q] = c;
         self.w.act_side[q] = side;
         self.w.uact[q] = mult;
