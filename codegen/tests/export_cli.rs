@@ -221,6 +221,75 @@ fn exported_instances_reproduce_and_are_stable() {
 }
 
 #[test]
+fn tick_sequences_start_at_the_instance_and_advance() {
+    let (seq, plain) = (temp_dir("seq"), temp_dir("plain"));
+    let out = bin()
+        .args(["export"])
+        .arg(spec_path())
+        .args(["--count", "2", "--seed", "11", "--ticks", "2", "--out"])
+        .arg(&seq)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(export(&plain, 2, 11).status.success());
+    let read = |path: PathBuf| {
+        let text = std::fs::read_to_string(&path).unwrap();
+        QpFile::from_json(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    };
+    for i in 0..2 {
+        let start = read(plain.join(format!("c_runner_vea_{i:03}.json")));
+        let ticks: Vec<QpFile> = (0..=2)
+            .map(|t| read(seq.join(format!("c_runner_vea_{i:03}_t{t:02}.json"))))
+            .collect();
+        let data = |f: &QpFile| (f.P.clone(), f.q.clone(), f.G.clone(), f.h.clone());
+        assert!(
+            data(&ticks[0]) == data(&start),
+            "tick 00 of sequence {i} is its instance"
+        );
+        for (t, f) in ticks.iter().enumerate() {
+            let meta = f.meta.as_ref().unwrap();
+            assert_eq!(meta["tick"], t, "sequence {i} tick {t}");
+            assert_eq!(meta["tick_dt"], 1e-3);
+            if t > 0 {
+                assert!(data(f) != data(&ticks[t - 1]), "tick {t} of {i} advanced");
+            }
+            let sol = f.solution.clone().expect("solution stored");
+            assert_eq!(sol.status, "solved");
+            let (status, x) = solve_fresh(f);
+            assert!(matches!(
+                status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            ));
+            let obj = f.objective(&x);
+            let rel = (obj - sol.objective).abs() / sol.objective.abs().max(1e-9);
+            assert!(
+                rel < 1e-6,
+                "sequence {i} tick {t}: {obj} vs stored {}",
+                sol.objective
+            );
+        }
+    }
+    assert!(all_names_end_in_a_tick(&seq));
+    let _ = std::fs::remove_dir_all(&seq);
+    let _ = std::fs::remove_dir_all(&plain);
+}
+
+/// With `--ticks`, every file name ends in its tick: nothing is written under the plain name.
+fn all_names_end_in_a_tick(dir: &Path) -> bool {
+    std::fs::read_dir(dir).unwrap().all(|e| {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        name.strip_suffix(".json").is_some_and(|stem| {
+            stem.rsplit_once("_t")
+                .is_some_and(|(_, t)| t.len() == 2 && t.bytes().all(|b| b.is_ascii_digit()))
+        })
+    })
+}
+
+#[test]
 fn bad_spec_and_unwritable_dir_exit_1() {
     let d = temp_dir("bad");
     let text = std::fs::read_to_string(spec_path()).unwrap();
