@@ -866,8 +866,12 @@ impl Kernel<'_> {
         // First with the soft warm members folded into the Hessian. If the solve ends with
         // some of their multipliers of the wrong sign, those are unfolded in place and the
         // iteration goes on; if that is not possible, again from its working set without
-        // those (a few times), else with every member a constraint.
-        let mut fold = q_warm > 0 && zero_row.is_none();
+        // those (a few times), else with every member a constraint. A warm set small enough
+        // for the deferred start ([`Self::start`], at most n/4 members) is not folded: that
+        // start costs a triangular solve per member and no inverse factor, where one folded
+        // row makes the start factor the folded Hessian with its inverse and add the other
+        // members through J.
+        let mut fold = q_warm > 0 && 4 * q_warm > n && zero_row.is_none();
         let (mut q_warm, mut refolds) = (q_warm, 0);
         let mut resumed = None;
         let mut status = loop {
