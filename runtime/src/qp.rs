@@ -34,10 +34,10 @@
 //! [`Status::CapacityExceeded`]. A soft row's normal is never dependent on the others, so
 //! soft rows never make a problem infeasible.
 //!
-//! A warm start folds its soft inequality members into the Hessian instead: row i held at
-//! its side b with its free slack adds `rho_i/2 (a_i'x - b)^2` to the objective, so the solve
-//! runs on `H + sum rho_i a_i a_i'` with neither slack coordinates nor factor updates for
-//! them. It is accepted if every folded row's multiplier `-rho_i (a_i'x - b)` (times the
+//! A warm start of more than n/4 members folds its soft inequality members into the Hessian
+//! instead: row i held at its side b with its free slack adds `rho_i/2 (a_i'x - b)^2` to the
+//! objective, so the solve runs on `H + sum rho_i a_i a_i'` with neither slack coordinates
+//! nor factor updates for them. It is accepted if every folded row's multiplier `-rho_i (a_i'x - b)` (times the
 //! side's sign) ends with the right sign; else the wrong ones leave the Hessian in place: each
 //! gets its slack coordinate inside the current factorization (an O(n^2) update of J, no new
 //! factorization) and the iteration goes on from there, until every row still folded has the
@@ -51,10 +51,12 @@
 //! J). If then every multiplier is >= 0 and no constraint is violated, that is the solution
 //! and neither J nor L^-1 is formed: a tick without a working-set change costs the
 //! factorization, a triangular solve per member and one pass over the rows. Else J is formed
-//! from the reflections and the solve goes on as from any start. When every member is a bound
-//! or a hard row, the members are reduced four at a time and J is formed by blocks of four
-//! reflections, at any size of the set ([`QpSolver::warm_blocked`]); a set with soft members
-//! is built member by member, without J only below n/4 members.
+//! from the reflections and the solve goes on as from any start. The members are reduced four
+//! at a time (a soft member's slack coordinate joins with it) and J is formed by blocks of
+//! four reflections, at any size of the set ([`QpSolver::warm_blocked`]), when every member
+//! fits the capacity with its slack coordinate; else the set is built member by member,
+//! without J only below n/4 members. A warm set of at most n/4 members is not folded (the
+//! deferred start is cheaper than factoring a folded Hessian with its inverse).
 //!
 //! # Arithmetic
 //!

@@ -665,3 +665,88 @@ fn wrong_sign_folded_rows_unfold_in_place_and_match_cold() {
         "bound members beside unfolded rows in only {bound_ticks} ticks"
     );
 }
+
+/// Warm sets with soft members (their slack coordinates join them four at a time, soft
+/// equalities among them, penalties too large to fold) take the blocked start
+/// ([`QpSolver::warm_blocked`]) and report the x, slacks, duals and objective of a cold solve
+/// with the augmented KKT conditions met to 1e-9, both when the warm set is the solution (a
+/// small move of f) and when it is not (a large one: J is formed from the blocked
+/// reflections and the iteration goes on); at sizes that leave remainders of the groups of
+/// four. A capacity that cannot hold a slack coordinate per warm member keeps the
+/// member-by-member start.
+#[test]
+fn soft_warm_sets_are_built_blocked_and_match_cold() {
+    let mut rng = rng(37);
+    let (mut blocked, mut soft_members, mut unblocked) = (0, 0, 0);
+    for &(n, m) in &[(9usize, 20usize), (14, 40), (23, 60)] {
+        for tick in 0..12 {
+            let mut sp = random_soft(&mut rng, n, m - 4, 4);
+            // Penalties far above the Hessian along their rows (as the C-Runner's): never
+            // folded.
+            let hmax = (0..n).map(|j| sp.p.H[j * n + j]).fold(0.0, f64::max);
+            for i in 0..sp.p.m {
+                let a2: f64 = sp.p.row(i).iter().map(|v| v * v).sum();
+                if sp.rho[i].is_finite() && a2 > 0.0 {
+                    sp.rho[i] = sp.rho[i].max(1e4 * hmax / a2);
+                }
+            }
+            let w = 2 * n + sp.p.m;
+            let mut qp = sp.native(w);
+            assert_eq!(qp.solve(), Status::Solved, "n={n} tick {tick}");
+            let warm: Vec<_> = qp.working_set().collect();
+            let soft_in = warm
+                .iter()
+                .filter(|a| matches!(a.constraint, mpc_runtime::qp::Constraint::Row(i) if sp.rho[i].is_finite()))
+                .count();
+            let fscale = sp.p.f.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            let eps = if tick % 2 == 0 { 1e-6 } else { 0.3 };
+            let df: Vec<f64> = (0..n)
+                .map(|_| uniform(&mut rng, -eps, eps) * fscale)
+                .collect();
+            for (f, d) in qp.data_mut().f.iter_mut().zip(&df) {
+                *f += d;
+            }
+            let label = format!("n={n} tick {tick}");
+            assert_eq!(qp.solve_warm(), Status::Solved, "{label}");
+            if !warm.is_empty() && !qp.warm_restarted() {
+                assert!(qp.warm_blocked(), "{label}: {} members", warm.len());
+                blocked += 1;
+                soft_members += soft_in;
+            }
+            matches_cold(&qp, &sp, w, &df, tick);
+            // The KKT conditions of the explicit problem (y = rho s is its stationarity in s;
+            // at these penalties it holds to the rounding of rho s, not to 1e-12).
+            let mut ex = sp.explicit();
+            for (f, d) in ex.f.iter_mut().zip(&df) {
+                *f += d;
+            }
+            let mut xa = qp.x().to_vec();
+            xa.extend(sp.soft_rows().iter().map(|&i| qp.slacks()[i]));
+            let mut z = qp.bound_duals().to_vec();
+            z.resize(ex.n, 0.0);
+            let kkt = kkt_residual(&ex, &xa, qp.row_duals(), &z);
+            assert!(kkt < 1e-9, "{label}: augmented KKT residual {kkt:e}");
+            // A capacity one short of n plus the soft members: a coordinate per member does
+            // not fit, and the set is not blocked.
+            if soft_in >= 2 {
+                let mut small = sp.native(n + soft_in - 1);
+                for (f, d) in small.data_mut().f.iter_mut().zip(&df) {
+                    *f += d;
+                }
+                small.set_working_set(&warm);
+                small.solve_warm();
+                assert!(!small.warm_blocked(), "{label}: capacity n + {soft_in} - 1");
+                unblocked += 1;
+            }
+        }
+    }
+    assert!(blocked > 25, "blocked soft warm starts: {blocked}");
+    assert!(
+        soft_members > 60,
+        "soft members of blocked starts: {soft_members}"
+    );
+    assert!(
+        unblocked > 5,
+        "unblocked small-capacity starts: {unblocked}"
+    );
+}

@@ -320,7 +320,8 @@ impl<S: Storage> QpSolver<S> {
     }
     /// The last solve built its warm working set without J, four members at a time, and
     /// formed J (if it was needed) by blocks of four reflections: the path of a warm start
-    /// whose members are all hard rows or bounds and that folded no soft row.
+    /// that folded no soft row and whose members fit the capacity with their slack
+    /// coordinates.
     pub fn warm_blocked(&self) -> bool {
         self.blocked
     }
@@ -1046,10 +1047,11 @@ impl Kernel<'_> {
             if factor == Factor::Ok && q_warm > 0 {
                 // Deferring pays for small warm sets even one member at a time: each member
                 // then costs a triangular solve and the reflections before it (about q nw)
-                // instead of passes over J (about 3 (nw - q) nw). With hard members only the
-                // set is built four members at a time and J by blocks of reflections
-                // ([`Self::add_blocked`]), which pays for sets of any size.
-                blocked = self.hard_members(q_warm);
+                // instead of passes over J (about 3 (nw - q) nw). When every member fits the
+                // capacity with its slack coordinate the set is built four members at a time
+                // and J by blocks of reflections ([`Self::add_blocked`]), which pays for sets
+                // of any size.
+                blocked = self.blockable(q_warm);
                 self.deferred = blocked || 4 * q_warm <= n;
             }
             if factor == Factor::Ok && !self.deferred {
@@ -1156,19 +1158,8 @@ impl Kernel<'_> {
     /// exceed the capacity.
     fn add_deferred(&mut self, c: usize, side: i8) -> bool {
         let (n, ld) = (self.n, self.cap);
-        if c >= n && self.soft(c - n) && self.w.slot[c - n] == NONE {
-            let t = self.nw;
-            if t >= ld {
-                return false;
-            }
-            // The reflections so far leave the new coordinate alone.
-            for k in 0..self.q {
-                self.w.R[k * ld + t] = 0.0;
-            }
-            self.w.x[t] = 0.0;
-            self.w.slot[c - n] = t;
-            self.w.coord_row[t] = c - n;
-            self.nw = t + 1;
+        if c >= n && !self.deferred_slot(c - n) {
+            return false;
         }
         let (q, nw) = (self.q, self.nw);
         if q >= nw {
@@ -1207,15 +1198,42 @@ impl Kernel<'_> {
         true
     }
 
-    /// Every equality and usable warm member is a hard row or a bound (no member needs a
-    /// slack coordinate): the condition of [`Self::add_blocked`].
-    fn hard_members(&self, q_warm: usize) -> bool {
+    /// Gives soft row i its slack coordinate during a deferred start if it has none (a
+    /// hard row needs none): the new coordinate t is the last, and the reflections so far
+    /// leave it alone (zero at t). False if it would exceed the capacity.
+    fn deferred_slot(&mut self, i: usize) -> bool {
+        if !self.soft(i) || self.w.slot[i] != NONE {
+            return true;
+        }
+        let (t, ld) = (self.nw, self.cap);
+        if t >= ld {
+            return false;
+        }
+        for k in 0..self.q {
+            self.w.R[k * ld + t] = 0.0;
+        }
+        self.w.x[t] = 0.0;
+        self.w.slot[i] = t;
+        self.w.coord_row[t] = i;
+        self.nw = t + 1;
+        true
+    }
+
+    /// Every member of the starting working set fits the capacity with its slack coordinate
+    /// (n, plus one coordinate per soft equality and per other soft warm entry, is at most
+    /// the capacity; bounds and hard rows need none): the condition of [`Self::add_blocked`],
+    /// under which no member is skipped for want of a coordinate.
+    fn blockable(&self, q_warm: usize) -> bool {
         let (n, m) = (self.n, self.m);
-        let hard = |i: usize| !self.soft(i) || self.w.rnorm[i] == 0.0;
-        let warm = self.w.warm_id[..q_warm]
+        let soft = |i: usize| self.soft(i) && self.w.rnorm[i] > 0.0;
+        let soft_eq = (0..m)
+            .filter(|&i| self.l[i] == self.u[i] && soft(i))
+            .count();
+        let soft_warm = self.w.warm_id[..q_warm]
             .iter()
-            .all(|&c| c < n || c >= n + m || hard(c - n));
-        warm && (0..m).all(|i| self.l[i] != self.u[i] || hard(i))
+            .filter(|&&c| c >= n && c < n + m && soft(c - n) && !self.is_equality(c))
+            .count();
+        n + soft_eq + soft_warm <= self.cap
     }
 
     /// The next member of the starting working set from the cursor (next constraint to test
@@ -1255,36 +1273,44 @@ impl Kernel<'_> {
         None
     }
 
-    /// [`Self::add_members`] for a deferred start whose members are all hard
-    /// ([`Self::hard_members`]), four members at a time: their normals s L^-1 n_c go into
-    /// R's columns q..q+4 (one blocked triangular solve each), the reflections of the members
+    /// [`Self::add_members`] for a deferred start whose members fit the capacity
+    /// ([`Self::blockable`]), four members at a time: their normals s J0'n_c (L^-1 a, and
+    /// -1/sqrt(rho) at a soft member's new coordinate) go into R's columns q..q+4 (one
+    /// blocked triangular solve for the four), the reflections of the members
     /// before them are applied to the four together ([`reflect_rows`]), then each in turn
     /// gets the reflections of the group's earlier members, the dependency test of
     /// [`Self::add_forced`] and its reflection: the same working set, R column and layout as
     /// [`Self::add_deferred`] member by member, in fewer passes over the data.
     fn add_blocked(&mut self, q_warm: usize) {
-        let (n, ld, nw) = (self.n, self.cap, self.nw);
+        let (n, ld) = (self.n, self.cap);
         self.usable = 0;
         let mut cursor = (0, 0);
-        loop {
+        let mut more = true;
+        while more {
             let q = self.q;
-            let room = nw.saturating_sub(q).min(4);
             let mut group = [(0usize, 0i8); 4];
             let mut g = 0;
-            while g < room {
-                match self.next_member(&mut cursor, q_warm, &group[..g]) {
-                    Some(c) => {
-                        group[g] = c;
-                        g += 1;
-                    }
-                    None => break,
+            while g < 4 {
+                let Some((c, side)) = self.next_member(&mut cursor, q_warm, &group[..g]) else {
+                    more = false;
+                    break;
+                };
+                // A soft member brings its coordinate (within the capacity: [`Self::blockable`]);
+                // a hard one beyond the working dimension is only counted.
+                if (c >= n && !self.deferred_slot(c - n)) || q + g >= self.nw {
+                    continue;
                 }
+                group[g] = (c, side);
+                g += 1;
             }
             if g == 0 {
                 break;
             }
-            // The group's normals s n_c interleaved in blk (a missing member is zero and stays
-            // so), L^-1 and the reflections so far applied to all four at once.
+            let nw = self.nw;
+            // The group's normals s J0'n_c interleaved in blk (a missing member is zero and
+            // stays so): L^-1 and the reflections so far applied to all four at once; a soft
+            // member's slack entry -s / sqrt(rho) at its coordinate, which no reflection so far
+            // touches.
             let G = &mut self.w.blk[..4 * nw];
             G.fill(0.0);
             for (r, &(c, side)) in group[..g].iter().enumerate() {
@@ -1300,6 +1326,12 @@ impl Kernel<'_> {
                 }
             }
             forward_solve_four(self.w.Li, n, G);
+            for (r, &(c, side)) in group[..g].iter().enumerate() {
+                if c >= n && self.w.slot[c - n] != NONE {
+                    let t = self.w.slot[c - n];
+                    G[4 * t + r] = -f64::from(side) / libm::sqrt(self.rho[c - n]);
+                }
+            }
             reflect_four(self.w.R, ld, q, &self.w.z[..q], G, nw);
             for r in 0..g {
                 let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
@@ -1327,8 +1359,6 @@ impl Kernel<'_> {
                 }
             }
         }
-        // Members beyond the working dimension are only counted.
-        while self.next_member(&mut cursor, q_warm, &[]).is_some() {}
         let q = self.q;
         self.equalities = (0..q)
             .filter(|&k| self.is_equality(self.w.act_id[k]))
