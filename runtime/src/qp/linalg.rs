@@ -679,10 +679,7 @@ dispatch! {
 
 #[inline(always)]
 fn row_products_in<M: Arith>(A: &[f64], n: usize, row_len: &[usize], x: &[f64], out: &mut [f64]) {
-    for (i, (o, &len)) in out.iter_mut().zip(row_len).enumerate() {
-        let len = len.min(n);
-        *o = M::dot(&A[i * n..i * n + len], &x[..len]);
-    }
+    row_dots::<M, false>(A, n, row_len, x, out);
 }
 
 dispatch! {
@@ -692,10 +689,72 @@ dispatch! {
 
 #[inline(always)]
 fn row_squares_in<M: Arith>(A: &[f64], n: usize, row_len: &[usize], out: &mut [f64]) {
-    for (i, (o, &len)) in out.iter_mut().zip(row_len).enumerate() {
-        let len = len.min(n);
-        let row = &A[i * n..i * n + len];
-        *o = M::dot(row, row);
+    row_dots::<M, true>(A, n, row_len, &[], out);
+}
+
+/// a_i'x (or |a_i|^2 with `SQUARES`, x unused) for the rows of [`row_products`], four rows
+/// at a time: over their common support four lanes per row, sixteen independent sums (one
+/// dot product per row would wait on the latency of its own sum, and the C-Runner's rows are
+/// short), then each row's remaining entries.
+#[inline(always)]
+fn row_dots<M: Arith, const SQUARES: bool>(
+    A: &[f64],
+    n: usize,
+    row_len: &[usize],
+    x: &[f64],
+    out: &mut [f64],
+) {
+    let m = out.len().min(row_len.len());
+    let row = |i: usize| &A[i * n..i * n + row_len[i].min(n)];
+    let mut i = 0;
+    while i + 4 <= m {
+        let rows = [row(i), row(i + 1), row(i + 2), row(i + 3)];
+        let common = rows.iter().map(|r| r.len()).min().unwrap_or(0) / 4 * 4;
+        let (mut s0, mut s1, mut s2, mut s3) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+        let xs = if SQUARES { rows[0] } else { x };
+        let quads = rows[0][..common]
+            .chunks_exact(4)
+            .zip(rows[1][..common].chunks_exact(4))
+            .zip(rows[2][..common].chunks_exact(4))
+            .zip(rows[3][..common].chunks_exact(4))
+            .zip(xs[..common].chunks_exact(4));
+        // Each row one four-lane operation (a loop over the rows would be vectorized across
+        // them, transposing the lanes).
+        for ((((a0, a1), a2), a3), xv) in quads {
+            let x0 = if SQUARES { a0 } else { xv };
+            for l in 0..4 {
+                s0[l] = M::madd(a0[l], x0[l], s0[l]);
+            }
+            let x1 = if SQUARES { a1 } else { xv };
+            for l in 0..4 {
+                s1[l] = M::madd(a1[l], x1[l], s1[l]);
+            }
+            let x2 = if SQUARES { a2 } else { xv };
+            for l in 0..4 {
+                s2[l] = M::madd(a2[l], x2[l], s2[l]);
+            }
+            let x3 = if SQUARES { a3 } else { xv };
+            for l in 0..4 {
+                s3[l] = M::madd(a3[l], x3[l], s3[l]);
+            }
+        }
+        let acc = [s0, s1, s2, s3];
+        for ((o, a), r) in out[i..i + 4].iter_mut().zip(&acc).zip(&rows) {
+            let mut t = (a[0] + a[2]) + (a[1] + a[3]);
+            for (k, &v) in r.iter().enumerate().skip(common) {
+                t = M::madd(v, if SQUARES { v } else { x[k] }, t);
+            }
+            *o = t;
+        }
+        i += 4;
+    }
+    for (k, o) in out[..m].iter_mut().enumerate().skip(i) {
+        let r = row(k);
+        *o = if SQUARES {
+            M::dot(r, r)
+        } else {
+            M::dot(r, &x[..r.len()])
+        };
     }
 }
 
@@ -855,6 +914,52 @@ mod tests {
     /// Which kernels a test runs: the plain bodies (the only ones of a build without std or
     /// off x86-64) and the dispatched ones (AVX2+FMA copies where the CPU has them).
     const KERNELS: [bool; 2] = [true, false];
+
+    /// Row products and squares, four rows at a time, of rows of mixed lengths (common
+    /// supports of 0, 1, 3, 4 and 13 entries, a group of four with a remainder, lengths above
+    /// n cut to n, a zero-length row, row counts off the group size), both kernels, against
+    /// the plain sums: within the rounding bound 2 len eps sum |a_k x_k|.
+    #[test]
+    fn row_products_and_squares_match_plain_sums() {
+        let n = 13;
+        let lens = [13usize, 4, 7, 20, 0, 3, 9, 1, 13, 13, 13, 13, 5, 12, 2];
+        for m in [1usize, 3, 4, 7, 8, lens.len()] {
+            let row_len = &lens[..m];
+            let A: std::vec::Vec<f64> = (0..m * n)
+                .map(|k| libm::sin(0.7 * k as f64 + 0.2) * 10f64.powi((k % 5) as i32 - 2))
+                .collect();
+            let x: std::vec::Vec<f64> = (0..n).map(|k| libm::cos(1.3 * k as f64) - 0.4).collect();
+            for plain in KERNELS {
+                let (mut prod, mut sq) = (std::vec![f64::NAN; m], std::vec![f64::NAN; m]);
+                if plain {
+                    row_products_in::<Plain>(&A, n, row_len, &x, &mut prod);
+                    row_squares_in::<Plain>(&A, n, row_len, &mut sq);
+                } else {
+                    row_products(&A, n, row_len, &x, &mut prod);
+                    row_squares(&A, n, row_len, &mut sq);
+                }
+                for i in 0..m {
+                    let len = row_len[i].min(n);
+                    let a = &A[i * n..i * n + len];
+                    let exact: f64 = a.iter().zip(&x).map(|(a, x)| a * x).sum();
+                    let mag: f64 = a.iter().zip(&x).map(|(a, x)| (a * x).abs()).sum();
+                    let bound = 2.0 * (len as f64 + 1.0) * f64::EPSILON * mag;
+                    assert!(
+                        (prod[i] - exact).abs() <= bound,
+                        "{plain} m={m} row {i}: {} vs {exact}",
+                        prod[i]
+                    );
+                    let exact: f64 = a.iter().map(|a| a * a).sum();
+                    let bound = 2.0 * (len as f64 + 1.0) * f64::EPSILON * exact;
+                    assert!(
+                        (sq[i] - exact).abs() <= bound,
+                        "{plain} m={m} row {i}: {} vs {exact}",
+                        sq[i]
+                    );
+                }
+            }
+        }
+    }
 
     fn factor_with(plain: bool, H: &[f64], shift: f64, n: usize, U: &mut [f64]) -> Factor {
         if plain {

@@ -546,6 +546,13 @@ fn finite(v: f64) -> bool {
     v.abs() < INFINITY
 }
 
+/// Every entry is finite in the sense of [`INFINITY`] (false for NaN): one pass without
+/// early exit, which vectorizes.
+#[inline]
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, x| ok & (x.abs() < INFINITY))
+}
+
 /// The working-set KKT solve shared by [`Kernel::equality_solve`] and [`Kernel::refine`]:
 /// with `d[..q] = b` on entry (the working sides), leaves `d[..q] = R^-T b + J1' lin` for the
 /// multipliers' back substitution and writes `out = J1 R^-T b - J2 J2' lin` (x, or a
@@ -784,7 +791,7 @@ impl Kernel<'_> {
         let n = self.n;
         for i in 0..n {
             let row = &self.H[i * n..i * n + i + 1];
-            if !entries_below_1e19(dot(row, row))
+            if !all_finite(row)
                 && let Some(j) = row.iter().position(|v| !finite(*v))
             {
                 return Err(Status::InvalidInput(InputError::NonFiniteHessian {
@@ -796,17 +803,25 @@ impl Kernel<'_> {
                 return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
             }
         }
-        for c in 0..n + self.m {
-            let (lo, hi) = self.sides(c);
-            if lo.is_nan() || hi.is_nan() {
-                return Err(Status::InvalidInput(InputError::NanBound(
-                    self.constraint(c),
-                )));
-            }
-            if lo > hi || lo >= INFINITY || hi <= -INFINITY {
-                return Err(Status::InvalidInput(InputError::CrossedBounds(
-                    self.constraint(c),
-                )));
+        // One pass that finds nothing wrong in the usual case, then the culprit if any.
+        let sides_ok = |lo: &[f64], hi: &[f64]| {
+            lo.iter().zip(hi).fold(true, |ok, (&l, &h)| {
+                ok & (l <= h) & (l < INFINITY) & (h > -INFINITY)
+            })
+        };
+        if !(sides_ok(self.lb, self.ub) && sides_ok(self.l, self.u)) {
+            for c in 0..n + self.m {
+                let (lo, hi) = self.sides(c);
+                if lo.is_nan() || hi.is_nan() {
+                    return Err(Status::InvalidInput(InputError::NanBound(
+                        self.constraint(c),
+                    )));
+                }
+                if lo > hi || lo >= INFINITY || hi <= -INFINITY {
+                    return Err(Status::InvalidInput(InputError::CrossedBounds(
+                        self.constraint(c),
+                    )));
+                }
             }
         }
         let mut zero_row = None;
