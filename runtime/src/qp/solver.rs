@@ -435,6 +435,7 @@ impl<S: Storage> QpSolver<S> {
             li_stale: false,
             restarted: false,
             deferred: false,
+            equality_free: false,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -504,6 +505,9 @@ struct Kernel<'a> {
     /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
     /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
     deferred: bool,
+    /// No bound or row is an equality (lo = hi), found by [`Kernel::validate`]: the scans for
+    /// equalities of the start are skipped.
+    equality_free: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -809,6 +813,9 @@ impl Kernel<'_> {
                 ok & (l <= h) & (l < INFINITY) & (h > -INFINITY)
             })
         };
+        let any_equal =
+            |lo: &[f64], hi: &[f64]| lo.iter().zip(hi).fold(false, |eq, (&l, &h)| eq | (l == h));
+        self.equality_free = !(any_equal(self.lb, self.ub) || any_equal(self.l, self.u));
         if !(sides_ok(self.lb, self.ub) && sides_ok(self.l, self.u)) {
             for c in 0..n + self.m {
                 let (lo, hi) = self.sides(c);
@@ -1128,7 +1135,8 @@ impl Kernel<'_> {
     /// exceed the capacity.
     fn add_members(&mut self, q_warm: usize, nb: usize) -> Result<(), Status> {
         let (n, m) = (self.n, self.m);
-        for c in 0..n + m {
+        let scan = if self.equality_free { 0 } else { n + m };
+        for c in 0..scan {
             if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_member(c, 1)
             {
                 self.materialize();
@@ -1241,7 +1249,8 @@ impl Kernel<'_> {
     fn blockable(&self, q_warm: usize) -> bool {
         let (n, m) = (self.n, self.m);
         let soft = |i: usize| self.soft(i) && self.w.rnorm[i] > 0.0;
-        let soft_eq = (0..m)
+        let eq_rows = if self.equality_free { 0 } else { m };
+        let soft_eq = (0..eq_rows)
             .filter(|&i| self.l[i] == self.u[i] && soft(i))
             .count();
         let soft_warm = self.w.warm_id[..q_warm]
@@ -1261,6 +1270,9 @@ impl Kernel<'_> {
         taken: &[(usize, i8)],
     ) -> Option<(usize, i8)> {
         let (n, m) = (self.n, self.m);
+        if self.equality_free {
+            cursor.0 = n + m;
+        }
         while cursor.0 < n + m {
             let c = cursor.0;
             cursor.0 += 1;
