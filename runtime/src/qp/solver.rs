@@ -320,7 +320,8 @@ impl<S: Storage> QpSolver<S> {
     }
     /// The last solve built its warm working set without J, four members at a time, and
     /// formed J (if it was needed) by blocks of four reflections: the path of a warm start
-    /// whose members are all hard rows or bounds and that folded no soft row.
+    /// that folded no soft row and whose members fit the capacity with their slack
+    /// coordinates.
     pub fn warm_blocked(&self) -> bool {
         self.blocked
     }
@@ -434,6 +435,7 @@ impl<S: Storage> QpSolver<S> {
             li_stale: false,
             restarted: false,
             deferred: false,
+            equality_free: false,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -503,6 +505,9 @@ struct Kernel<'a> {
     /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
     /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
     deferred: bool,
+    /// No bound or row is an equality (lo = hi), found by [`Kernel::validate`]: the scans for
+    /// equalities of the start are skipped.
+    equality_free: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -543,6 +548,13 @@ fn entries_below_1e19(sum_sq: f64) -> bool {
 #[inline]
 fn finite(v: f64) -> bool {
     v.abs() < INFINITY
+}
+
+/// Every entry is finite in the sense of [`INFINITY`] (false for NaN): one pass without
+/// early exit, which vectorizes.
+#[inline]
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, x| ok & (x.abs() < INFINITY))
 }
 
 /// The working-set KKT solve shared by [`Kernel::equality_solve`] and [`Kernel::refine`]:
@@ -783,7 +795,7 @@ impl Kernel<'_> {
         let n = self.n;
         for i in 0..n {
             let row = &self.H[i * n..i * n + i + 1];
-            if !entries_below_1e19(dot(row, row))
+            if !all_finite(row)
                 && let Some(j) = row.iter().position(|v| !finite(*v))
             {
                 return Err(Status::InvalidInput(InputError::NonFiniteHessian {
@@ -795,17 +807,28 @@ impl Kernel<'_> {
                 return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
             }
         }
-        for c in 0..n + self.m {
-            let (lo, hi) = self.sides(c);
-            if lo.is_nan() || hi.is_nan() {
-                return Err(Status::InvalidInput(InputError::NanBound(
-                    self.constraint(c),
-                )));
-            }
-            if lo > hi || lo >= INFINITY || hi <= -INFINITY {
-                return Err(Status::InvalidInput(InputError::CrossedBounds(
-                    self.constraint(c),
-                )));
+        // One pass that finds nothing wrong in the usual case, then the culprit if any.
+        let sides_ok = |lo: &[f64], hi: &[f64]| {
+            lo.iter().zip(hi).fold(true, |ok, (&l, &h)| {
+                ok & (l <= h) & (l < INFINITY) & (h > -INFINITY)
+            })
+        };
+        let any_equal =
+            |lo: &[f64], hi: &[f64]| lo.iter().zip(hi).fold(false, |eq, (&l, &h)| eq | (l == h));
+        self.equality_free = !(any_equal(self.lb, self.ub) || any_equal(self.l, self.u));
+        if !(sides_ok(self.lb, self.ub) && sides_ok(self.l, self.u)) {
+            for c in 0..n + self.m {
+                let (lo, hi) = self.sides(c);
+                if lo.is_nan() || hi.is_nan() {
+                    return Err(Status::InvalidInput(InputError::NanBound(
+                        self.constraint(c),
+                    )));
+                }
+                if lo > hi || lo >= INFINITY || hi <= -INFINITY {
+                    return Err(Status::InvalidInput(InputError::CrossedBounds(
+                        self.constraint(c),
+                    )));
+                }
             }
         }
         let mut zero_row = None;
@@ -866,8 +889,12 @@ impl Kernel<'_> {
         // First with the soft warm members folded into the Hessian. If the solve ends with
         // some of their multipliers of the wrong sign, those are unfolded in place and the
         // iteration goes on; if that is not possible, again from its working set without
-        // those (a few times), else with every member a constraint.
-        let mut fold = q_warm > 0 && zero_row.is_none();
+        // those (a few times), else with every member a constraint. A warm set small enough
+        // for the deferred start ([`Self::start`], at most n/4 members) is not folded: that
+        // start costs a triangular solve per member and no inverse factor, where one folded
+        // row makes the start factor the folded Hessian with its inverse and add the other
+        // members through J.
+        let mut fold = q_warm > 0 && 4 * q_warm > n && zero_row.is_none();
         let (mut q_warm, mut refolds) = (q_warm, 0);
         let mut resumed = None;
         let mut status = loop {
@@ -1042,10 +1069,11 @@ impl Kernel<'_> {
             if factor == Factor::Ok && q_warm > 0 {
                 // Deferring pays for small warm sets even one member at a time: each member
                 // then costs a triangular solve and the reflections before it (about q nw)
-                // instead of passes over J (about 3 (nw - q) nw). With hard members only the
-                // set is built four members at a time and J by blocks of reflections
-                // ([`Self::add_blocked`]), which pays for sets of any size.
-                blocked = self.hard_members(q_warm);
+                // instead of passes over J (about 3 (nw - q) nw). When every member fits the
+                // capacity with its slack coordinate the set is built four members at a time
+                // and J by blocks of reflections ([`Self::add_blocked`]), which pays for sets
+                // of any size.
+                blocked = self.blockable(q_warm);
                 self.deferred = blocked || 4 * q_warm <= n;
             }
             if factor == Factor::Ok && !self.deferred {
@@ -1107,7 +1135,8 @@ impl Kernel<'_> {
     /// exceed the capacity.
     fn add_members(&mut self, q_warm: usize, nb: usize) -> Result<(), Status> {
         let (n, m) = (self.n, self.m);
-        for c in 0..n + m {
+        let scan = if self.equality_free { 0 } else { n + m };
+        for c in 0..scan {
             if self.is_equality(c) && (c < n || self.w.rnorm[c - n] > 0.0) && !self.add_member(c, 1)
             {
                 self.materialize();
@@ -1152,19 +1181,8 @@ impl Kernel<'_> {
     /// exceed the capacity.
     fn add_deferred(&mut self, c: usize, side: i8) -> bool {
         let (n, ld) = (self.n, self.cap);
-        if c >= n && self.soft(c - n) && self.w.slot[c - n] == NONE {
-            let t = self.nw;
-            if t >= ld {
-                return false;
-            }
-            // The reflections so far leave the new coordinate alone.
-            for k in 0..self.q {
-                self.w.R[k * ld + t] = 0.0;
-            }
-            self.w.x[t] = 0.0;
-            self.w.slot[c - n] = t;
-            self.w.coord_row[t] = c - n;
-            self.nw = t + 1;
+        if c >= n && !self.deferred_slot(c - n) {
+            return false;
         }
         let (q, nw) = (self.q, self.nw);
         if q >= nw {
@@ -1203,15 +1221,43 @@ impl Kernel<'_> {
         true
     }
 
-    /// Every equality and usable warm member is a hard row or a bound (no member needs a
-    /// slack coordinate): the condition of [`Self::add_blocked`].
-    fn hard_members(&self, q_warm: usize) -> bool {
+    /// Gives soft row i its slack coordinate during a deferred start if it has none (a
+    /// hard row needs none): the new coordinate t is the last, and the reflections so far
+    /// leave it alone (zero at t). False if it would exceed the capacity.
+    fn deferred_slot(&mut self, i: usize) -> bool {
+        if !self.soft(i) || self.w.slot[i] != NONE {
+            return true;
+        }
+        let (t, ld) = (self.nw, self.cap);
+        if t >= ld {
+            return false;
+        }
+        for k in 0..self.q {
+            self.w.R[k * ld + t] = 0.0;
+        }
+        self.w.x[t] = 0.0;
+        self.w.slot[i] = t;
+        self.w.coord_row[t] = i;
+        self.nw = t + 1;
+        true
+    }
+
+    /// Every member of the starting working set fits the capacity with its slack coordinate
+    /// (n, plus one coordinate per soft equality and per other soft warm entry, is at most
+    /// the capacity; bounds and hard rows need none): the condition of [`Self::add_blocked`],
+    /// under which no member is skipped for want of a coordinate.
+    fn blockable(&self, q_warm: usize) -> bool {
         let (n, m) = (self.n, self.m);
-        let hard = |i: usize| !self.soft(i) || self.w.rnorm[i] == 0.0;
-        let warm = self.w.warm_id[..q_warm]
+        let soft = |i: usize| self.soft(i) && self.w.rnorm[i] > 0.0;
+        let eq_rows = if self.equality_free { 0 } else { m };
+        let soft_eq = (0..eq_rows)
+            .filter(|&i| self.l[i] == self.u[i] && soft(i))
+            .count();
+        let soft_warm = self.w.warm_id[..q_warm]
             .iter()
-            .all(|&c| c < n || c >= n + m || hard(c - n));
-        warm && (0..m).all(|i| self.l[i] != self.u[i] || hard(i))
+            .filter(|&&c| c >= n && c < n + m && soft(c - n) && !self.is_equality(c))
+            .count();
+        n + soft_eq + soft_warm <= self.cap
     }
 
     /// The next member of the starting working set from the cursor (next constraint to test
@@ -1224,6 +1270,9 @@ impl Kernel<'_> {
         taken: &[(usize, i8)],
     ) -> Option<(usize, i8)> {
         let (n, m) = (self.n, self.m);
+        if self.equality_free {
+            cursor.0 = n + m;
+        }
         while cursor.0 < n + m {
             let c = cursor.0;
             cursor.0 += 1;
@@ -1251,36 +1300,44 @@ impl Kernel<'_> {
         None
     }
 
-    /// [`Self::add_members`] for a deferred start whose members are all hard
-    /// ([`Self::hard_members`]), four members at a time: their normals s L^-1 n_c go into
-    /// R's columns q..q+4 (one blocked triangular solve each), the reflections of the members
+    /// [`Self::add_members`] for a deferred start whose members fit the capacity
+    /// ([`Self::blockable`]), four members at a time: their normals s J0'n_c (L^-1 a, and
+    /// -1/sqrt(rho) at a soft member's new coordinate) go into R's columns q..q+4 (one
+    /// blocked triangular solve for the four), the reflections of the members
     /// before them are applied to the four together ([`reflect_rows`]), then each in turn
     /// gets the reflections of the group's earlier members, the dependency test of
     /// [`Self::add_forced`] and its reflection: the same working set, R column and layout as
     /// [`Self::add_deferred`] member by member, in fewer passes over the data.
     fn add_blocked(&mut self, q_warm: usize) {
-        let (n, ld, nw) = (self.n, self.cap, self.nw);
+        let (n, ld) = (self.n, self.cap);
         self.usable = 0;
         let mut cursor = (0, 0);
-        loop {
+        let mut more = true;
+        while more {
             let q = self.q;
-            let room = nw.saturating_sub(q).min(4);
             let mut group = [(0usize, 0i8); 4];
             let mut g = 0;
-            while g < room {
-                match self.next_member(&mut cursor, q_warm, &group[..g]) {
-                    Some(c) => {
-                        group[g] = c;
-                        g += 1;
-                    }
-                    None => break,
+            while g < 4 {
+                let Some((c, side)) = self.next_member(&mut cursor, q_warm, &group[..g]) else {
+                    more = false;
+                    break;
+                };
+                // A soft member brings its coordinate (within the capacity: [`Self::blockable`]);
+                // a hard one beyond the working dimension is only counted.
+                if (c >= n && !self.deferred_slot(c - n)) || q + g >= self.nw {
+                    continue;
                 }
+                group[g] = (c, side);
+                g += 1;
             }
             if g == 0 {
                 break;
             }
-            // The group's normals s n_c interleaved in blk (a missing member is zero and stays
-            // so), L^-1 and the reflections so far applied to all four at once.
+            let nw = self.nw;
+            // The group's normals s J0'n_c interleaved in blk (a missing member is zero and
+            // stays so): L^-1 and the reflections so far applied to all four at once; a soft
+            // member's slack entry -s / sqrt(rho) at its coordinate, which no reflection so far
+            // touches.
             let G = &mut self.w.blk[..4 * nw];
             G.fill(0.0);
             for (r, &(c, side)) in group[..g].iter().enumerate() {
@@ -1296,6 +1353,12 @@ impl Kernel<'_> {
                 }
             }
             forward_solve_four(self.w.Li, n, G);
+            for (r, &(c, side)) in group[..g].iter().enumerate() {
+                if c >= n && self.w.slot[c - n] != NONE {
+                    let t = self.w.slot[c - n];
+                    G[4 * t + r] = -f64::from(side) / libm::sqrt(self.rho[c - n]);
+                }
+            }
             reflect_four(self.w.R, ld, q, &self.w.z[..q], G, nw);
             for r in 0..g {
                 let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
@@ -1323,8 +1386,6 @@ impl Kernel<'_> {
                 }
             }
         }
-        // Members beyond the working dimension are only counted.
-        while self.next_member(&mut cursor, q_warm, &[]).is_some() {}
         let q = self.q;
         self.equalities = (0..q)
             .filter(|&k| self.is_equality(self.w.act_id[k]))
