@@ -1,0 +1,100 @@
+//! A release loop over the problems of `benches/qp.rs` (without clarabel) for quick A/B runs
+//! and profiles of the QP kernel: per case the median, over batches, of the time per cold
+//! solve and per warm solve (the bench's warm start: the working set of the unshifted tick).
+//!
+//! ```text
+//! cargo run --release -p mpc-runtime --example qp_loop -- [batches] [case] [which]
+//! ```
+//!
+//! `batches` (default 15) of about 20 ms each per case and kind; `case` (0..6, default all)
+//! picks one case, `which` (`cold`, `warm`, default both) one kind (for `perf record`).
+#![allow(non_snake_case)]
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use mpc_runtime::qp::{Active, QpSolver, Settings, Status, VecStorage};
+
+#[path = "../benches/common/mpc.rs"]
+mod mpc;
+use mpc::{Mpc, mpc_problem};
+
+/// The bench's cases: (n, m, shift).
+const CASES: [(usize, usize, f64); 6] = [
+    (24, 112, 0.01),
+    (42, 196, 0.01),
+    (60, 280, 0.01),
+    (60, 280, 0.05),
+    (90, 420, 0.01),
+    (120, 560, 0.01),
+];
+
+fn kernel_for(p: &Mpc) -> QpSolver<VecStorage> {
+    let mut s = QpSolver::new(VecStorage::new(p.n, p.m), Settings::default()).unwrap();
+    s.load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u).unwrap();
+    s
+}
+
+/// Median over `batches` of the time per call of `f` (us), batches of about 20 ms.
+fn time(batches: usize, mut f: impl FnMut()) -> f64 {
+    let t = Instant::now();
+    let mut calls = 0;
+    while t.elapsed().as_secs_f64() < 0.02 {
+        f();
+        calls += 1;
+    }
+    let mut v: Vec<f64> = (0..batches)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            t.elapsed().as_secs_f64() * 1e6 / calls as f64
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let batches: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(15);
+    let only: Option<usize> = args.get(2).and_then(|a| a.parse().ok());
+    let which = args.get(3).map(String::as_str).unwrap_or("both");
+    for (k, &(n, m, shift)) in CASES.iter().enumerate() {
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
+        let p0 = mpc_problem(n, m, 7, 0.0);
+        let p1 = mpc_problem(n, m, 7, shift);
+        let mut s0 = kernel_for(&p0);
+        assert_eq!(s0.solve(), Status::Solved);
+        let warm: Vec<Active> = s0.working_set().collect();
+        let mut cold = kernel_for(&p1);
+        assert_eq!(cold.solve(), Status::Solved);
+        let mut ws = kernel_for(&p1);
+        ws.set_working_set(&warm);
+        assert_eq!(ws.solve_warm(), Status::Solved);
+        let obj = (cold.objective(), ws.objective());
+        let (ic, iw) = (cold.iterations(), ws.iterations());
+        let tc = if which != "warm" {
+            time(batches, || {
+                black_box(cold.solve());
+            })
+        } else {
+            f64::NAN
+        };
+        let tw = if which != "cold" {
+            time(batches, || {
+                ws.set_working_set(&warm);
+                black_box(ws.solve_warm());
+            })
+        } else {
+            f64::NAN
+        };
+        println!(
+            "n{n}_m{m}_shift{shift} cold {tc:.2} us warm {tw:.2} us it {ic} / {iw} obj {:.12e} {:.12e}",
+            obj.0, obj.1
+        );
+    }
+}
