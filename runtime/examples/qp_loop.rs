@@ -1,5 +1,5 @@
 //! A release loop over the problems of `benches/qp.rs` (without clarabel) for quick A/B runs
-//! and profiles of the QP kernel: per case the median, over batches, of the time per cold
+//! and profiles of the QP kernel: per case the median, over batches, of the CPU time per cold
 //! solve and per warm solve (the bench's warm start: the working set of the unshifted tick).
 //!
 //! ```text
@@ -35,21 +35,34 @@ fn kernel_for(p: &Mpc) -> QpSolver<VecStorage> {
     s
 }
 
-/// Median over `batches` of the time per call of `f` (us), batches of about 20 ms.
+/// CPU time of this thread in seconds (the scheduler's run time from
+/// /proc/thread-self/schedstat: time spent waiting for a core on a loaded machine is not
+/// counted), else wall-clock time since `t0`.
+fn cpu_time(t0: Instant) -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or_else(|| t0.elapsed().as_secs_f64(), |ns| ns * 1e-9)
+}
+
+/// Median over `batches` of the CPU time per call of `f` (us), batches of about 20 ms.
 fn time(batches: usize, mut f: impl FnMut()) -> f64 {
-    let t = Instant::now();
+    let t0 = Instant::now();
+    let start = cpu_time(t0);
     let mut calls = 0;
-    while t.elapsed().as_secs_f64() < 0.02 {
-        f();
-        calls += 1;
+    while cpu_time(t0) - start < 0.02 {
+        for _ in 0..10 {
+            f();
+        }
+        calls += 10;
     }
     let mut v: Vec<f64> = (0..batches)
         .map(|_| {
-            let t = Instant::now();
+            let t = cpu_time(t0);
             for _ in 0..calls {
                 f();
             }
-            t.elapsed().as_secs_f64() * 1e6 / calls as f64
+            (cpu_time(t0) - t) * 1e6 / calls as f64
         })
         .collect();
     v.sort_by(f64::total_cmp);

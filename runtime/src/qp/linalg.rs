@@ -20,83 +20,11 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     t
 }
 
-/// The dot products of four rows with x (each row as long as x), sharing the loads of x.
-#[inline]
-pub(crate) fn dot4(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
-    let len = x.len();
-    let [r0, r1, r2, r3] = r.map(|v| &v[..len]);
-    let mut s = [[0.0f64; 2]; 4];
-    let pairs = r0
-        .chunks_exact(2)
-        .zip(r1.chunks_exact(2))
-        .zip(r2.chunks_exact(2))
-        .zip(r3.chunks_exact(2))
-        .zip(x.chunks_exact(2));
-    for ((((a, b), c), d), xv) in pairs {
-        s[0][0] += a[0] * xv[0];
-        s[0][1] += a[1] * xv[1];
-        s[1][0] += b[0] * xv[0];
-        s[1][1] += b[1] * xv[1];
-        s[2][0] += c[0] * xv[0];
-        s[2][1] += c[1] * xv[1];
-        s[3][0] += d[0] * xv[0];
-        s[3][1] += d[1] * xv[1];
-    }
-    let mut out = s.map(|v| v[0] + v[1]);
-    if len % 2 == 1 {
-        let k = len - 1;
-        let xk = x[k];
-        out[0] += r0[k] * xk;
-        out[1] += r1[k] * xk;
-        out[2] += r2[k] * xk;
-        out[3] += r3[k] * xk;
-    }
-    out
-}
-
-/// out = sum_j coef[j] mat_row(first + j)[..out.len()] for the rows of a row-major matrix
-/// with row stride ld (four rows per pass over out).
-pub(crate) fn combine_rows(mat: &[f64], ld: usize, first: usize, coef: &[f64], out: &mut [f64]) {
-    let len = out.len();
-    out.fill(0.0);
-    let row = |j: usize| &mat[(first + j) * ld..(first + j) * ld + len];
-    let quads = coef.len() / 4;
-    for b in 0..quads {
-        let j = 4 * b;
-        let c = [coef[j], coef[j + 1], coef[j + 2], coef[j + 3]];
-        let rows = out
-            .iter_mut()
-            .zip(row(j))
-            .zip(row(j + 1))
-            .zip(row(j + 2))
-            .zip(row(j + 3));
-        for ((((o, a), b), e), d) in rows {
-            *o += (c[0] * a + c[1] * b) + (c[2] * e + c[3] * d);
-        }
-    }
-    for j in 4 * quads..coef.len() {
-        let cj = coef[j];
-        if cj != 0.0 {
-            axpy(cj, row(j), out);
-        }
-    }
-}
-
 /// y += alpha x.
 #[inline]
 pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
-    }
-}
-
-/// Applies the rotation [c s; -s c] to the pair (a, b) elementwise.
-#[inline]
-pub(crate) fn rotate(c: f64, s: f64, a: &mut [f64], b: &mut [f64]) {
-    for (ai, bi) in a.iter_mut().zip(b.iter_mut()) {
-        let (x, y) = (*ai, *bi);
-        *ai = c * x + s * y;
-        *bi = c * y - s * x;
     }
 }
 
@@ -1088,6 +1016,9 @@ mod tests {
 mod blocked;
 pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};
 
-// A fused copy of the rows' H^-1 length (a separate file, as above).
+// Fused copies of the iteration's vector kernels (a separate file, as above).
 mod vector;
-pub(crate) use vector::lower_row_norm;
+pub(crate) use vector::{
+    back_substitute, combine_rows, dot4, householder_rows, lower_row_norm, quad_values, rotate,
+    rows_times, working_set_solve,
+};

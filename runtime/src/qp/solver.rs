@@ -12,9 +12,10 @@
 //! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{
-    Factor, axpy, back_solve, block_reflect, cholesky, cholesky_inverse, combine_rows, dot, dot4,
-    forward_solve, forward_solve_four, invert_factor, lower_row_norm, reflect_four, rotate,
-    row_products, row_squares, two_rows,
+    Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
+    combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
+    lower_row_norm, quad_values, reflect_four, rotate, row_products, row_squares, rows_times,
+    two_rows, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
@@ -543,36 +544,6 @@ fn entries_below_1e19(sum_sq: f64) -> bool {
 #[inline]
 fn finite(v: f64) -> bool {
     v.abs() < INFINITY
-}
-
-/// The working-set KKT solve shared by [`Kernel::equality_solve`] and [`Kernel::refine`]:
-/// with `d[..q] = b` on entry (the working sides), leaves `d[..q] = R^-T b + J1' lin` for the
-/// multipliers' back substitution and writes `out = J1 R^-T b - J2 J2' lin` (x, or a
-/// correction of x). `lin` is the linear term over its own length (n, or the working
-/// dimension).
-fn working_set_solve(
-    Jt: &[f64],
-    R: &[f64],
-    ld: usize,
-    q: usize,
-    nw: usize,
-    lin: &[f64],
-    d: &mut [f64],
-    out: &mut [f64],
-) {
-    let len = lin.len();
-    // d[..q] = R^-T b (forward substitution), d[q..] = -J2' lin.
-    for k in 0..q {
-        let col = &R[k * ld..k * ld + k + 1];
-        d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
-    }
-    for j in q..nw {
-        d[j] = -dot(&Jt[j * ld..j * ld + len], lin);
-    }
-    combine_rows(Jt, ld, 0, &d[..nw], out);
-    for k in 0..q {
-        d[k] += dot(&Jt[k * ld..k * ld + len], lin);
-    }
 }
 
 /// g = (I - tau v v') g over entries k..len, with v = e_k + col[k+1..] (the layout of
@@ -2035,17 +2006,8 @@ impl Kernel<'_> {
             let take = group.len();
             let mut quad = [group[0]; 4];
             quad[..take].copy_from_slice(group);
-            let vals = {
-                // Four supports: the common prefix in one pass, then each row's tail.
-                let rows = quad.map(|i| self.row(i));
-                let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
-                let x = &self.w.x[..n];
-                let mut v = dot4(rows, &x[..common]);
-                for (vk, r) in v.iter_mut().zip(rows) {
-                    *vk += dot(&r[common..], &x[common..r.len()]);
-                }
-                v
-            };
+            // Four supports: the common prefix in one pass, then each row's tail.
+            let vals = quad_values(quad.map(|i| self.row(i)), &self.w.x[..n]);
             for (&i, &ax) in group.iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
@@ -2235,16 +2197,7 @@ impl Kernel<'_> {
             let row = &A[i * n..i * n + self.row_len[i].min(n)];
             let t = self.w.slot[i];
             let Jt = &*self.w.Jt;
-            let jr = |j: usize| &Jt[j * ld..j * ld + nw];
-            let quads = nw / 4;
-            for b in 0..quads {
-                let j = 4 * b;
-                let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
-                d[j..j + 4].copy_from_slice(&v);
-            }
-            for (j, dj) in d.iter_mut().enumerate().skip(4 * quads) {
-                *dj = dot(&jr(j)[..row.len()], row);
-            }
+            rows_times(Jt, ld, row, d);
             for (j, dj) in d.iter_mut().enumerate() {
                 let v = if t != NONE { *dj - Jt[j * ld + t] } else { *dj };
                 *dj = s * v;
@@ -2264,12 +2217,7 @@ impl Kernel<'_> {
     fn back_substitute_d(&mut self) {
         let (ld, q) = (self.cap, self.q);
         self.w.r[..q].copy_from_slice(&self.w.d[..q]);
-        for k in (0..q).rev() {
-            let col = &self.w.R[k * ld..k * ld + k + 1];
-            let rk = self.w.r[k] / col[k];
-            self.w.r[k] = rk;
-            axpy(-rk, &col[..k], &mut self.w.r[..k]);
-        }
+        back_substitute(self.w.R, ld, q, self.w.r);
     }
 
     /// Adds c if its normal is independent of the working set (multiplier 0), giving a soft
@@ -2306,15 +2254,9 @@ impl Kernel<'_> {
             let v0 = x0 - alpha;
             self.w.d[q] = v0;
             let tau = 2.0 / (v0 * v0 + tail);
-            // w = Jt[q..]' v = z + (v0 - x0) Jt[q] = z - alpha Jt[q].
-            let w = &mut self.w.z[..nw];
-            axpy(-alpha, &self.w.Jt[q * ld..q * ld + nw], w);
-            for (k, vk) in self.w.d[q..nw].iter().enumerate() {
-                if *vk != 0.0 {
-                    let j = q + k;
-                    axpy(-tau * vk, w, &mut self.w.Jt[j * ld..j * ld + nw]);
-                }
-            }
+            // w = Jt[q..]' v = z + (v0 - x0) Jt[q] = z - alpha Jt[q], then the rows.
+            let (d, w) = (&self.w.d[q..nw], &mut self.w.z[..nw]);
+            householder_rows(self.w.Jt, ld, q, d, alpha, tau, w);
             self.w.d[q] = alpha;
         }
         self.w.R[q * ld..q * ld + q + 1].copy_from_slice(&self.w.d[..q + 1]);
@@ -2394,7 +2336,7 @@ impl Kernel<'_> {
             self.w.d[k] = self.rhs(self.w.act_id[k], self.w.act_side[k]);
         }
         let (Jt, R, d, x) = (&*self.w.Jt, &*self.w.R, &mut *self.w.d, &mut *self.w.x);
-        working_set_solve(Jt, R, ld, q, nw, &f[..n], d, &mut x[..nw]);
+        working_set_solve(Jt, R, ld, q, &f[..n], d, &mut x[..nw]);
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
     }
@@ -2448,7 +2390,7 @@ impl Kernel<'_> {
             &*self.w.z,
             &mut *self.w.r,
         );
-        working_set_solve(Jt, R, ld, q, nw, &g[..nw], d, &mut dx[..nw]);
+        working_set_solve(Jt, R, ld, q, &g[..nw], d, &mut dx[..nw]);
         let dx_ok = self.w.r[..nw].iter().all(|v| v.is_finite());
         if !dx_ok {
             return;

@@ -1,5 +1,10 @@
 //! AVX2+FMA copies (through [`dispatch!`]) of vector kernels of the active-set iteration that
-//! the solver otherwise runs in the baseline arithmetic: the H^-1 length of a row from L^-T.
+//! the solver otherwise runs in the baseline arithmetic: the H^-1 length of a row from L^-T,
+//! the row values of pricing, d = J'n, combinations of rows of J, the back substitution with
+//! R, the Householder update of J (an add), the Givens rotation of two rows (a drop) and the
+//! working set's KKT solve. The plain copies do the same operations in the same order as the
+//! baseline kernels they replaced ([`super::dot`], [`super::axpy`]): bit for bit the same
+//! results without AVX2+FMA.
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 use super::Fused;
@@ -36,6 +41,221 @@ fn lower_row_norm_in<M: Arith>(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -
     M::dot(y, y)
 }
 
+dispatch! {
+    /// The dot products of four rows with x (each row at least as long as x), sharing the
+    /// loads of x: two lanes per row in the plain copy, four in the fused one.
+    fn dot4 / dot4_fused(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] = dot4_in;
+}
+
+#[inline(always)]
+fn dot4_in<M: Arith>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
+    if M::WIDE {
+        dot4_lanes::<M, 4>(r, x)
+    } else {
+        dot4_lanes::<M, 2>(r, x)
+    }
+}
+
+/// [`dot4`] with L (even) accumulators per row, summed as (s0 + s_h) + (s1 + s_h+1) + ..
+/// (h = L/2), the tail after them.
+#[inline(always)]
+fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
+    let len = x.len();
+    let [r0, r1, r2, r3] = r.map(|v| &v[..len]);
+    let mut s = [[0.0f64; L]; 4];
+    let chunks = r0
+        .chunks_exact(L)
+        .zip(r1.chunks_exact(L))
+        .zip(r2.chunks_exact(L))
+        .zip(r3.chunks_exact(L))
+        .zip(x.chunks_exact(L));
+    for ((((a, b), c), d), xv) in chunks {
+        for l in 0..L {
+            s[0][l] = M::madd(a[l], xv[l], s[0][l]);
+            s[1][l] = M::madd(b[l], xv[l], s[1][l]);
+            s[2][l] = M::madd(c[l], xv[l], s[2][l]);
+            s[3][l] = M::madd(d[l], xv[l], s[3][l]);
+        }
+    }
+    let h = L / 2;
+    let mut out = s.map(|v| {
+        let mut t = v[0] + v[h];
+        for i in 1..h {
+            t += v[i] + v[i + h];
+        }
+        t
+    });
+    for k in len - len % L..len {
+        let xk = x[k];
+        out[0] = M::madd(r0[k], xk, out[0]);
+        out[1] = M::madd(r1[k], xk, out[1]);
+        out[2] = M::madd(r2[k], xk, out[2]);
+        out[3] = M::madd(r3[k], xk, out[3]);
+    }
+    out
+}
+
+dispatch! {
+    /// a_r'x[..a_r.len()] for four rows a_r of any lengths up to x's: their common prefix in
+    /// one pass ([`dot4`]), then each row's tail.
+    fn quad_values / quad_values_fused(rows: [&[f64]; 4], x: &[f64]) -> [f64; 4] = quad_values_in;
+}
+
+#[inline(always)]
+fn quad_values_in<M: Arith>(rows: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
+    let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
+    let mut v = dot4_in::<M>(rows, &x[..common]);
+    for (vk, r) in v.iter_mut().zip(rows) {
+        *vk += M::dot(&r[common..], &x[common..r.len()]);
+    }
+    v
+}
+
+dispatch! {
+    /// d[j] = M[j][..a.len()]'a for j < d.len(), for the rows of a row-major matrix with row
+    /// stride ld (four rows per pass over a): J'n from the rows of Jt.
+    fn rows_times / rows_times_fused(mat: &[f64], ld: usize, a: &[f64], d: &mut [f64]) = rows_times_in;
+}
+
+#[inline(always)]
+fn rows_times_in<M: Arith>(mat: &[f64], ld: usize, a: &[f64], d: &mut [f64]) {
+    let len = a.len();
+    let row = |j: usize| &mat[j * ld..j * ld + len];
+    let quads = d.len() / 4;
+    for b in 0..quads {
+        let j = 4 * b;
+        let v = dot4_in::<M>([row(j), row(j + 1), row(j + 2), row(j + 3)], a);
+        d[j..j + 4].copy_from_slice(&v);
+    }
+    for (j, dj) in d.iter_mut().enumerate().skip(4 * quads) {
+        *dj = M::dot(row(j), a);
+    }
+}
+
+dispatch! {
+    /// out = sum_j coef[j] mat_row(first + j)[..out.len()] for the rows of a row-major matrix
+    /// with row stride ld (four rows per pass over out).
+    fn combine_rows / combine_rows_fused(mat: &[f64], ld: usize, first: usize, coef: &[f64], out: &mut [f64]) = combine_rows_in;
+}
+
+#[inline(always)]
+fn combine_rows_in<M: Arith>(mat: &[f64], ld: usize, first: usize, coef: &[f64], out: &mut [f64]) {
+    let len = out.len();
+    out.fill(0.0);
+    let row = |j: usize| &mat[(first + j) * ld..(first + j) * ld + len];
+    let quads = coef.len() / 4;
+    for b in 0..quads {
+        let j = 4 * b;
+        let c = [coef[j], coef[j + 1], coef[j + 2], coef[j + 3]];
+        let rows = out
+            .iter_mut()
+            .zip(row(j))
+            .zip(row(j + 1))
+            .zip(row(j + 2))
+            .zip(row(j + 3));
+        for ((((o, a), b), e), d) in rows {
+            *o = M::add4(*o, c, [*a, *b, *e, *d]);
+        }
+    }
+    for j in 4 * quads..coef.len() {
+        let cj = coef[j];
+        if cj != 0.0 {
+            M::axpy(cj, row(j), out);
+        }
+    }
+}
+
+dispatch! {
+    /// r[..q] = R^-1 r[..q] for R upper triangular stored by columns with stride ld (column k
+    /// is `R[k ld..k ld + k + 1]`): column-oriented back substitution.
+    fn back_substitute / back_substitute_fused(R: &[f64], ld: usize, q: usize, r: &mut [f64]) = back_substitute_in;
+}
+
+#[inline(always)]
+fn back_substitute_in<M: Arith>(R: &[f64], ld: usize, q: usize, r: &mut [f64]) {
+    for k in (0..q).rev() {
+        let col = &R[k * ld..k * ld + k + 1];
+        let rk = r[k] / col[k];
+        r[k] = rk;
+        M::axpy(-rk, &col[..k], &mut r[..k]);
+    }
+}
+
+dispatch! {
+    /// The Householder update of rows q..q + v.len() of a row-major matrix with row stride ld
+    /// (columns ..w.len()): with w = z on entry (z = sum_k v_k row q + k, save v_0 read as
+    /// v_0 - alpha), w += -alpha row q, then row q + k -= tau v_k w.
+    fn householder_rows / householder_rows_fused(mat: &mut [f64], ld: usize, q: usize, v: &[f64], alpha: f64, tau: f64, w: &mut [f64]) = householder_rows_in;
+}
+
+#[inline(always)]
+fn householder_rows_in<M: Arith>(
+    mat: &mut [f64],
+    ld: usize,
+    q: usize,
+    v: &[f64],
+    alpha: f64,
+    tau: f64,
+    w: &mut [f64],
+) {
+    let len = w.len();
+    M::axpy(-alpha, &mat[q * ld..q * ld + len], w);
+    for (k, &vk) in v.iter().enumerate() {
+        if vk != 0.0 {
+            let j = q + k;
+            M::axpy(-tau * vk, w, &mut mat[j * ld..j * ld + len]);
+        }
+    }
+}
+
+dispatch! {
+    /// Applies the rotation [c s; -s c] to the pair (a, b) elementwise.
+    fn rotate / rotate_fused(c: f64, s: f64, a: &mut [f64], b: &mut [f64]) = rotate_in;
+}
+
+#[inline(always)]
+fn rotate_in<M: Arith>(c: f64, s: f64, a: &mut [f64], b: &mut [f64]) {
+    for (ai, bi) in a.iter_mut().zip(b.iter_mut()) {
+        let (x, y) = (*ai, *bi);
+        *ai = M::madd(c, x, s * y);
+        *bi = M::madd(c, y, -(s * x));
+    }
+}
+
+dispatch! {
+    /// The working-set KKT solve of the solver's equality solve and refinement: with
+    /// `d[..q] = b` on entry (the working sides), leaves `d[..q] = R^-T b + J1' lin` for the
+    /// multipliers' back substitution and writes `out = J1 R^-T b - J2 J2' lin` (x, or a
+    /// correction of x); Jt holds J' row-major and R the columns of R, both with row stride
+    /// ld; `lin` is the linear term over its own length, `out` nw long (d at least).
+    fn working_set_solve / working_set_solve_fused(Jt: &[f64], R: &[f64], ld: usize, q: usize, lin: &[f64], d: &mut [f64], out: &mut [f64]) = working_set_solve_in;
+}
+
+#[inline(always)]
+fn working_set_solve_in<M: Arith>(
+    Jt: &[f64],
+    R: &[f64],
+    ld: usize,
+    q: usize,
+    lin: &[f64],
+    d: &mut [f64],
+    out: &mut [f64],
+) {
+    let (len, nw) = (lin.len(), out.len());
+    // d[..q] = R^-T b (forward substitution), d[q..] = -J2' lin.
+    for k in 0..q {
+        let col = &R[k * ld..k * ld + k + 1];
+        d[k] = (d[k] - M::dot(&col[..k], &d[..k])) / col[k];
+    }
+    for j in q..nw {
+        d[j] = -M::dot(&Jt[j * ld..j * ld + len], lin);
+    }
+    combine_rows_in::<M>(Jt, ld, 0, &d[..nw], out);
+    for k in 0..q {
+        d[k] += M::dot(&Jt[k * ld..k * ld + len], lin);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -69,6 +289,240 @@ mod tests {
                 lower_row_norm(&Li, n, &a, &mut tmp)
             };
             assert!((got - want).abs() <= 1e-12 * want, "{got} {want}");
+        }
+    }
+
+    /// Deterministic entries in [-1.5, 1.5] (distinct per seed and index).
+    fn data(seed: usize, len: usize) -> std::vec::Vec<f64> {
+        (0..len)
+            .map(|k| 1.5 * libm::sin(0.7 + 1.37 * (seed * 1009 + k) as f64))
+            .collect()
+    }
+
+    /// |got - want| within the rounding bound of a sum of `terms` terms whose magnitudes sum
+    /// to `abs` (either order of summation, fused or not): 2 (terms + 1) eps abs.
+    fn assert_sum(got: f64, want: f64, abs: f64, terms: usize, what: &str) {
+        let bound = 2.0 * (terms + 1) as f64 * f64::EPSILON * abs;
+        assert!(
+            (got - want).abs() <= bound,
+            "{what}: {got} {want} (bound {bound:e})"
+        );
+    }
+
+    /// Lengths around the two- and four-lane chunks and the MPCs' sizes.
+    const LENS: [usize; 12] = [0, 1, 2, 3, 4, 5, 7, 8, 9, 13, 24, 31];
+
+    #[test]
+    fn dot4_and_quad_values_match_plain_sums() {
+        for &len in &LENS {
+            let x = data(1, len);
+            // Rows longer than x (the rest is not read) and, for quad_values, rows of four
+            // lengths up to x's.
+            let rows: std::vec::Vec<std::vec::Vec<f64>> =
+                (0..4).map(|r| data(2 + r, len + 3)).collect();
+            let lens = [len, len.saturating_sub(1), len / 2, len.saturating_sub(3)];
+            for plain in [true, false] {
+                let r4 = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
+                let got = if plain {
+                    dot4_in::<Plain>(r4, &x)
+                } else {
+                    dot4(r4, &x)
+                };
+                let q4 = [0, 1, 2, 3].map(|r| &rows[r][..lens[r]]);
+                let gotq = if plain {
+                    quad_values_in::<Plain>(q4, &x)
+                } else {
+                    quad_values(q4, &x)
+                };
+                for r in 0..4 {
+                    for (g, l) in [(got[r], len), (gotq[r], lens[r])] {
+                        let want: f64 = (0..l).map(|k| rows[r][k] * x[k]).sum();
+                        let abs: f64 = (0..l).map(|k| (rows[r][k] * x[k]).abs()).sum();
+                        assert_sum(g, want, abs, l, &std::format!("{plain} {len} {r} {l}"));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rows_times_and_combine_rows_match_plain_sums() {
+        let ld = 37;
+        let mat = data(3, ld * 12);
+        for &len in &LENS {
+            let a = data(4, len);
+            for rows in [1, 3, 4, 5, 8, 11] {
+                for plain in [true, false] {
+                    let what = std::format!("{plain} {len} {rows}");
+                    let mut d = std::vec![7.0; rows];
+                    if plain {
+                        rows_times_in::<Plain>(&mat, ld, &a, &mut d);
+                    } else {
+                        rows_times(&mat, ld, &a, &mut d);
+                    }
+                    for (j, &dj) in d.iter().enumerate() {
+                        let want: f64 = (0..len).map(|k| mat[j * ld + k] * a[k]).sum();
+                        let abs: f64 = (0..len).map(|k| (mat[j * ld + k] * a[k]).abs()).sum();
+                        assert_sum(dj, want, abs, len, &what);
+                    }
+                    // out = sum_j coef_j row(first + j), a zero coefficient in the tail.
+                    let first = 1;
+                    let mut coef = data(5, rows);
+                    coef[rows - 1] = if rows % 4 == 3 { 0.0 } else { coef[rows - 1] };
+                    let mut out = std::vec![7.0; len];
+                    if plain {
+                        combine_rows_in::<Plain>(&mat, ld, first, &coef, &mut out);
+                    } else {
+                        combine_rows(&mat, ld, first, &coef, &mut out);
+                    }
+                    for (t, &o) in out.iter().enumerate() {
+                        let term = |j: usize| coef[j] * mat[(first + j) * ld + t];
+                        let want: f64 = (0..rows).map(term).sum();
+                        let abs: f64 = (0..rows).map(|j| term(j).abs()).sum();
+                        assert_sum(o, want, abs, rows, &what);
+                    }
+                }
+            }
+        }
+    }
+
+    /// R r = b to the rounding bound of the substitution, |R r - b| <= 2 (q + 1) eps |R||r|.
+    #[test]
+    fn back_substitute_solves_the_triangle() {
+        let ld = 19;
+        for q in [1, 2, 3, 5, 8, 13, 19] {
+            let mut R = data(6, ld * ld);
+            for k in 0..q {
+                R[k * ld + k] = 2.0 + R[k * ld + k].abs();
+            }
+            let b = data(7, q);
+            for plain in [true, false] {
+                let mut r = b.clone();
+                r.push(7.0);
+                if plain {
+                    back_substitute_in::<Plain>(&R, ld, q, &mut r);
+                } else {
+                    back_substitute(&R, ld, q, &mut r);
+                }
+                assert_eq!(r[q], 7.0);
+                for i in 0..q {
+                    let term = |k: usize| R[k * ld + i] * r[k];
+                    let got: f64 = (i..q).map(term).sum();
+                    let abs: f64 = (i..q).map(|k| term(k).abs()).sum();
+                    assert_sum(got, b[i], abs, q, &std::format!("{plain} {q} {i}"));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn householder_rows_and_rotate_match_plain_arithmetic() {
+        let ld = 33;
+        for &len in &LENS[1..] {
+            let q = 2;
+            for nv in [1, 2, 5] {
+                let (alpha, tau) = (-1.25, 0.75);
+                let mut v = data(8, nv);
+                v[nv - 1] = if nv == 5 { 0.0 } else { v[nv - 1] };
+                let z = data(9, len);
+                let mat0 = data(10, ld * (q + nv + 1));
+                for plain in [true, false] {
+                    let what = std::format!("{plain} {len} {nv}");
+                    let (mut mat, mut w) = (mat0.clone(), z.clone());
+                    if plain {
+                        householder_rows_in::<Plain>(&mut mat, ld, q, &v, alpha, tau, &mut w);
+                    } else {
+                        householder_rows(&mut mat, ld, q, &v, alpha, tau, &mut w);
+                    }
+                    for t in 0..len {
+                        let wt = z[t] - alpha * mat0[q * ld + t];
+                        let abs = z[t].abs() + (alpha * mat0[q * ld + t]).abs();
+                        assert_sum(w[t], wt, abs, 2, &what);
+                        for j in 0..q + nv + 1 {
+                            let old = mat0[j * ld + t];
+                            let (want, abs) = if j >= q && j < q + nv {
+                                let c = tau * v[j - q];
+                                (old - c * wt, old.abs() + (c * wt).abs() + c.abs() * abs)
+                            } else {
+                                (old, 0.0)
+                            };
+                            assert_sum(mat[j * ld + t], want, abs, 3, &what);
+                        }
+                    }
+                    let (c, s) = (0.6, -0.8);
+                    let (a0, b0) = (data(11, len), data(12, len));
+                    let (mut a, mut b) = (a0.clone(), b0.clone());
+                    if plain {
+                        rotate_in::<Plain>(c, s, &mut a, &mut b);
+                    } else {
+                        rotate(c, s, &mut a, &mut b);
+                    }
+                    for t in 0..len {
+                        let abs = (c * a0[t]).abs()
+                            + (s * b0[t]).abs()
+                            + (c * b0[t]).abs()
+                            + (s * a0[t]).abs();
+                        assert_sum(a[t], c * a0[t] + s * b0[t], abs, 2, &what);
+                        assert_sum(b[t], c * b0[t] - s * a0[t], abs, 2, &what);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The working-set solve against its formulas evaluated term by term: t = R^-T b,
+    /// d = (t, -J2' lin), out = J d, then d[..q] = t + J1' lin. R has a diagonal of 4 or more
+    /// and entries of at most 1.5 (R^-T amplifies rounding by less than 1.4^q), so both
+    /// orders of the sums agree to 1e-12 of the magnitudes; a wrong entry is off by O(1).
+    #[test]
+    fn working_set_solve_matches_its_formulas() {
+        let ld = 23;
+        for (nw, len, q) in [(5, 5, 0), (5, 5, 2), (9, 7, 4), (13, 13, 5), (23, 21, 11)] {
+            let Jt = data(13, ld * ld);
+            let mut R = data(14, ld * ld);
+            for k in 0..q {
+                R[k * ld + k] = 4.0 + R[k * ld + k].abs();
+            }
+            let (lin, b) = (data(15, len), data(16, q));
+            let mut t = b.clone();
+            for k in 0..q {
+                let s: f64 = (0..k).map(|i| R[k * ld + i] * t[i]).sum();
+                t[k] = (t[k] - s) / R[k * ld + k];
+            }
+            let mut dref = t.clone();
+            for j in q..nw {
+                dref.push(-(0..len).map(|k| Jt[j * ld + k] * lin[k]).sum::<f64>());
+            }
+            for plain in [true, false] {
+                let what = std::format!("{plain} {nw} {len} {q}");
+                let mut d = b.clone();
+                d.resize(nw + 2, 7.0);
+                let mut out = std::vec![7.0; nw];
+                if plain {
+                    working_set_solve_in::<Plain>(&Jt, &R, ld, q, &lin, &mut d, &mut out);
+                } else {
+                    working_set_solve(&Jt, &R, ld, q, &lin, &mut d, &mut out);
+                }
+                assert_eq!(&d[nw..], &[7.0, 7.0]);
+                for k in 0..q {
+                    let s: f64 = (0..len).map(|i| Jt[k * ld + i] * lin[i]).sum();
+                    let abs: f64 = (0..len).map(|i| (Jt[k * ld + i] * lin[i]).abs()).sum();
+                    let want = t[k] + s;
+                    let tol = 1e-12 * (1.0 + abs + t[k].abs());
+                    assert!((d[k] - want).abs() <= tol, "{what} d {k} {} {want}", d[k]);
+                }
+                for i in 0..nw {
+                    let term = |j: usize| Jt[j * ld + i] * dref[j];
+                    let want: f64 = (0..nw).map(term).sum();
+                    let abs: f64 = (0..nw).map(|j| term(j).abs()).sum();
+                    let tol = 1e-12 * (1.0 + abs);
+                    assert!(
+                        (out[i] - want).abs() <= tol,
+                        "{what} out {i} {} {want}",
+                        out[i]
+                    );
+                }
+            }
         }
     }
 }
