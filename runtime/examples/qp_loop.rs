@@ -1,12 +1,12 @@
 //! A release loop over the problems of `benches/qp.rs` (without clarabel) for quick A/B runs
-//! and profiles of the QP kernel: per case the median, over batches, of the CPU time per cold
+//! and profiles of the QP kernel: per case the least, over short batches, of the time per cold
 //! solve and per warm solve (the bench's warm start: the working set of the unshifted tick).
 //!
 //! ```text
 //! cargo run --release -p mpc-runtime --example qp_loop -- [batches] [case] [which]
 //! ```
 //!
-//! `batches` (default 15) of about 20 ms each per case and kind; `case` (0..6, default all)
+//! `batches` (default 50) of about 2 ms each per case and kind; `case` (0..6, default all)
 //! picks one case, `which` (`cold`, `warm`, default both) one kind (for `perf record`).
 #![allow(non_snake_case)]
 
@@ -35,43 +35,30 @@ fn kernel_for(p: &Mpc) -> QpSolver<VecStorage> {
     s
 }
 
-/// CPU time of this thread in seconds (the scheduler's run time from
-/// /proc/thread-self/schedstat: time spent waiting for a core on a loaded machine is not
-/// counted), else wall-clock time since `t0`.
-fn cpu_time(t0: Instant) -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or_else(|| t0.elapsed().as_secs_f64(), |ns| ns * 1e-9)
-}
-
-/// Median over `batches` of the CPU time per call of `f` (us), batches of about 20 ms.
+/// The least, over `batches` batches of about 2 ms, of the wall-clock time per call of `f`
+/// (us): on a shared machine some batches run without being preempted, and the least is
+/// their time (thread CPU time from /proc is only updated at scheduler ticks, too coarse).
 fn time(batches: usize, mut f: impl FnMut()) -> f64 {
-    let t0 = Instant::now();
-    let start = cpu_time(t0);
+    let t = Instant::now();
     let mut calls = 0;
-    while cpu_time(t0) - start < 0.02 {
-        for _ in 0..10 {
-            f();
-        }
-        calls += 10;
+    while t.elapsed().as_secs_f64() < 0.002 {
+        f();
+        calls += 1;
     }
-    let mut v: Vec<f64> = (0..batches)
+    (0..batches)
         .map(|_| {
-            let t = cpu_time(t0);
+            let t = Instant::now();
             for _ in 0..calls {
                 f();
             }
-            (cpu_time(t0) - t) * 1e6 / calls as f64
+            t.elapsed().as_secs_f64() * 1e6 / calls as f64
         })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let batches: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(15);
+    let batches: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(50);
     let only: Option<usize> = args.get(2).and_then(|a| a.parse().ok());
     let which = args.get(3).map(String::as_str).unwrap_or("both");
     for (k, &(n, m, shift)) in CASES.iter().enumerate() {

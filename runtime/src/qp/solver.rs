@@ -65,6 +65,12 @@ impl Top {
     }
 }
 
+/// A round of [`Kernel::drop_negative_multipliers`] drops every inequality member whose
+/// multiplier is at most this fraction of the most negative one (all negative ones at once
+/// overshoot: at the bench's shift 0.05 the warm solve then needed 37 instead of 15
+/// iterations to add wrongly dropped members back).
+const DROP_FRACTION: f64 = 0.5;
+
 /// Working-set changes a warm start may take beyond 1.5 times the cost estimate of a cold
 /// start before the solve restarts cold.
 const WARM_BUDGET: usize = 10;
@@ -1066,10 +1072,7 @@ impl Kernel<'_> {
         } else {
             self.equality_solve();
         }
-        while let Some(k) = self.most_negative_multiplier(0.0) {
-            self.drop_constraint(k);
-            self.equality_solve();
-        }
+        self.drop_negative_multipliers();
         Ok(false)
     }
 
@@ -2272,6 +2275,29 @@ impl Kernel<'_> {
         self.w.uact[q] = mult;
         self.q = q + 1;
         self.set_state(c, side);
+    }
+
+    /// Drops the negative multipliers of the starting working set: per round the most
+    /// negative one and every other at most [`DROP_FRACTION`] times it (last first: the
+    /// earlier positions stay), then one equality solve, until none is negative. Each round
+    /// leaves x the minimizer on the remaining set, so the dual active-set invariant holds
+    /// at the end as after dropping the most negative one per equality solve, in fewer
+    /// solves (q rounds at most: each drops at least one member).
+    fn drop_negative_multipliers(&mut self) {
+        while let Some(worst) = self.most_negative_multiplier(0.0) {
+            let cut = DROP_FRACTION * self.w.uact[worst];
+            let mut dropped = false;
+            for k in (0..self.q).rev() {
+                if self.w.uact[k] <= cut && !self.is_equality(self.w.act_id[k]) {
+                    self.drop_constraint(k);
+                    dropped = true;
+                }
+            }
+            if !dropped {
+                return;
+            }
+            self.equality_solve();
+        }
     }
 
     /// Removes working member k and restores the triangular R by rotations.
