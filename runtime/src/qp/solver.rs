@@ -27,8 +27,10 @@ const NONE: usize = usize::MAX;
 const CANDIDATES: usize = 16;
 
 /// A candidate (or bound) violated by at least this fraction of the last full pass's largest
-/// violation enters without a full pass ([`Kernel::most_violated`]).
-const PARTIAL: f64 = 0.5;
+/// violation enters without a full pass ([`Kernel::most_violated`]). On the qp bench's
+/// problems 0.3 beat 0.5 by 3..6 % in cold solves (a few more working-set changes at n 60 and
+/// 90, fewer full passes); 0.2 and 0.1 took markedly more changes.
+const PARTIAL: f64 = 0.3;
 
 /// Rows priced per call of [`Kernel::price_rows`] in a full pass.
 const PRICE_CHUNK: usize = 64;
