@@ -1775,10 +1775,14 @@ impl Kernel<'_> {
         st
     }
 
-    /// The main loop: add the most violated constraint until none is violated.
+    /// The main loop: add the most violated constraint until none is violated. Every caller
+    /// enters with x and the multipliers of a direct solve of the working set (an equality
+    /// solve, or the deferred start's) and no negative multiplier: if no constraint is
+    /// violated at the first pass, there is no drift to shed and x is the solution.
     fn iterate(&mut self) -> Status {
         let n = self.n;
-        let mut refined = false;
+        // x comes from a solve of the working set, not from incremental updates.
+        let mut refined = true;
         self.reset_path();
         self.prepare_pricing();
         loop {
