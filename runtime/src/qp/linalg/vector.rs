@@ -2,9 +2,10 @@
 //! the solver otherwise runs in the baseline arithmetic: the H^-1 length of a row from L^-T,
 //! the row values of pricing, d = J'n, combinations of rows of J, the back substitution with
 //! R, the Householder update of J (an add), the Givens rotation of two rows (a drop) and the
-//! working set's KKT solve. The plain copies do the same operations in the same order as the
-//! baseline kernels they replaced ([`super::dot`], [`super::axpy`]): bit for bit the same
-//! results without AVX2+FMA.
+//! working set's KKT solve. Save the back substitution (two columns per pass, reciprocals of
+//! the diagonal), the plain copies do the same operations in the same order as the baseline
+//! kernels they replaced ([`super::dot`], [`super::axpy`]): bit for bit the same results
+//! without AVX2+FMA.
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 use super::Fused;
@@ -167,17 +168,32 @@ fn combine_rows_in<M: Arith>(mat: &[f64], ld: usize, first: usize, coef: &[f64],
 
 dispatch! {
     /// r[..q] = R^-1 r[..q] for R upper triangular stored by columns with stride ld (column k
-    /// is `R[k ld..k ld + k + 1]`): column-oriented back substitution.
+    /// is `R[k ld..k ld + k + 1]`): column-oriented back substitution, two columns per pass.
     fn back_substitute / back_substitute_fused(R: &[f64], ld: usize, q: usize, r: &mut [f64]) = back_substitute_in;
 }
 
 #[inline(always)]
 fn back_substitute_in<M: Arith>(R: &[f64], ld: usize, q: usize, r: &mut [f64]) {
-    for k in (0..q).rev() {
-        let col = &R[k * ld..k * ld + k + 1];
-        let rk = r[k] / col[k];
-        r[k] = rk;
-        M::axpy(-rk, &col[..k], &mut r[..k]);
+    // The reciprocals do not depend on r: the divisions leave the chain from one column to
+    // the next, which bounds the kernel at the sizes of the working sets; two columns per
+    // pass over the entries above them.
+    let mut k = q;
+    while k >= 2 {
+        let (a, b) = (k - 1, k - 2);
+        let (ca, cb) = (&R[a * ld..a * ld + a + 1], &R[b * ld..b * ld + b + 1]);
+        let (ia, ib) = (1.0 / ca[a], 1.0 / cb[b]);
+        let ra = r[a] * ia;
+        let rb = M::madd(-ra, ca[b], r[b]) * ib;
+        r[a] = ra;
+        r[b] = rb;
+        let head = &mut r[..b];
+        for ((o, &x), &y) in head.iter_mut().zip(&ca[..b]).zip(&cb[..b]) {
+            *o = M::madd(-rb, y, M::madd(-ra, x, *o));
+        }
+        k = b;
+    }
+    if k == 1 {
+        r[0] *= 1.0 / R[0];
     }
 }
 
