@@ -14,7 +14,7 @@
 use super::linalg::{
     Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
     combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
-    lower_row_norm, quad_values, reflect_four, rotate, row_products, row_squares, rows_times,
+    lower_row_norm, reflect_four, rotate, row_products, row_squares, row_values, rows_times,
     two_rows, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
@@ -2011,13 +2011,11 @@ impl Kernel<'_> {
         let n = self.n;
         let tol = self.s.primal_tol;
         let (path, hpath) = (self.path, self.hpath);
-        for group in idx.chunks(4) {
-            let take = group.len();
-            let mut quad = [group[0]; 4];
-            quad[..take].copy_from_slice(group);
-            // Four supports: the common prefix in one pass, then each row's tail.
-            let vals = quad_values(quad.map(|i| self.row(i)), &self.w.x[..n]);
-            for (&i, &ax) in group.iter().zip(&vals) {
+        for chunk in idx.chunks(PRICE_CHUNK) {
+            // a_i'x of the chunk's rows in one kernel call (four rows per pass over x).
+            let mut vals = [0.0f64; PRICE_CHUNK];
+            row_values(self.A, n, self.row_len, chunk, &self.w.x[..n], &mut vals);
+            for (&i, &ax) in chunk.iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
                 if !v.is_finite() {

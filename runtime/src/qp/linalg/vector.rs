@@ -1,6 +1,6 @@
 //! AVX2+FMA copies (through [`dispatch!`]) of vector kernels of the active-set iteration that
 //! the solver otherwise runs in the baseline arithmetic: the H^-1 length of a row from L^-T,
-//! the row values of pricing, d = J'n, combinations of rows of J, the back substitution with
+//! the row values of pricing (a list of rows per call), d = J'n, combinations of rows of J, the back substitution with
 //! R, the Householder update of J (an add), the Givens rotation of two rows (a drop) and the
 //! working set's KKT solve. Save the back substitution (two columns per pass, reciprocals of
 //! the diagonal), the plain copies do the same operations in the same order as the baseline
@@ -96,12 +96,8 @@ fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
     out
 }
 
-dispatch! {
-    /// a_r'x[..a_r.len()] for four rows a_r of any lengths up to x's: their common prefix in
-    /// one pass ([`dot4`]), then each row's tail.
-    fn quad_values / quad_values_fused(rows: [&[f64]; 4], x: &[f64]) -> [f64; 4] = quad_values_in;
-}
-
+/// a_r'x[..a_r.len()] for four rows a_r of any lengths up to x's: their common prefix in
+/// one pass ([`dot4`]), then each row's tail.
 #[inline(always)]
 fn quad_values_in<M: Arith>(rows: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
     let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
@@ -110,6 +106,33 @@ fn quad_values_in<M: Arith>(rows: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
         *vk += M::dot(&r[common..], &x[common..r.len()]);
     }
     v
+}
+
+dispatch! {
+    /// out[k] = a_i'x for the rows i = idx[k] (at most out.len() of them) of a row-major
+    /// matrix with n columns whose row i is `A[i n..i n + row_len[i].min(n)]`, four rows at a
+    /// time ([`quad_values_in`]) in one call for the whole list (a call per four rows cost 3..5 %
+/// of a solve).
+    fn row_values / row_values_fused(A: &[f64], n: usize, row_len: &[usize], idx: &[usize], x: &[f64], out: &mut [f64]) = row_values_in;
+}
+
+#[inline(always)]
+fn row_values_in<M: Arith>(
+    A: &[f64],
+    n: usize,
+    row_len: &[usize],
+    idx: &[usize],
+    x: &[f64],
+    out: &mut [f64],
+) {
+    let row = |i: usize| &A[i * n..i * n + row_len[i].min(n)];
+    for (group, o) in idx.chunks(4).zip(out.chunks_mut(4)) {
+        let g = |k: usize| group[k.min(group.len() - 1)];
+        let rows = [row(g(0)), row(g(1)), row(g(2)), row(g(3))];
+        let v = quad_values_in::<M>(rows, x);
+        let take = o.len().min(group.len());
+        o[..take].copy_from_slice(&v[..take]);
+    }
 }
 
 dispatch! {
@@ -329,14 +352,12 @@ mod tests {
     const LENS: [usize; 12] = [0, 1, 2, 3, 4, 5, 7, 8, 9, 13, 24, 31];
 
     #[test]
-    fn dot4_and_quad_values_match_plain_sums() {
+    fn dot4_and_row_values_match_plain_sums() {
         for &len in &LENS {
             let x = data(1, len);
-            // Rows longer than x (the rest is not read) and, for quad_values, rows of four
-            // lengths up to x's.
+            // Rows longer than x (the rest is not read) for dot4.
             let rows: std::vec::Vec<std::vec::Vec<f64>> =
                 (0..4).map(|r| data(2 + r, len + 3)).collect();
-            let lens = [len, len.saturating_sub(1), len / 2, len.saturating_sub(3)];
             for plain in [true, false] {
                 let r4 = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
                 let got = if plain {
@@ -344,18 +365,36 @@ mod tests {
                 } else {
                     dot4(r4, &x)
                 };
-                let q4 = [0, 1, 2, 3].map(|r| &rows[r][..lens[r]]);
-                let gotq = if plain {
-                    quad_values_in::<Plain>(q4, &x)
-                } else {
-                    quad_values(q4, &x)
-                };
                 for r in 0..4 {
-                    for (g, l) in [(got[r], len), (gotq[r], lens[r])] {
-                        let want: f64 = (0..l).map(|k| rows[r][k] * x[k]).sum();
-                        let abs: f64 = (0..l).map(|k| (rows[r][k] * x[k]).abs()).sum();
-                        assert_sum(g, want, abs, l, &std::format!("{plain} {len} {r} {l}"));
-                    }
+                    let want: f64 = (0..len).map(|k| rows[r][k] * x[k]).sum();
+                    let abs: f64 = (0..len).map(|k| (rows[r][k] * x[k]).abs()).sum();
+                    assert_sum(got[r], want, abs, len, &std::format!("{plain} {len} {r}"));
+                }
+            }
+        }
+        // row_values: lists of 1..9 rows (whole and partial groups of four, repeated rows)
+        // of a matrix with n columns whose rows have supports of lengths 0..=n.
+        let (n, m) = (13, 11);
+        let A = data(6, m * n);
+        let row_len: std::vec::Vec<usize> = (0..m)
+            .map(|i| (i * 5) % (n + 1) + (i == 3) as usize * 40)
+            .collect();
+        let x = data(7, n);
+        for count in 1..10 {
+            let idx: std::vec::Vec<usize> = (0..count).map(|k| (k * 7 + count) % m).collect();
+            for plain in [true, false] {
+                let mut out = std::vec![7.0; count + 2];
+                if plain {
+                    row_values_in::<Plain>(&A, n, &row_len, &idx, &x, &mut out);
+                } else {
+                    row_values(&A, n, &row_len, &idx, &x, &mut out);
+                }
+                assert_eq!(&out[count..], &[7.0, 7.0]);
+                for (k, &i) in idx.iter().enumerate() {
+                    let len = row_len[i].min(n);
+                    let want: f64 = (0..len).map(|j| A[i * n + j] * x[j]).sum();
+                    let abs: f64 = (0..len).map(|j| (A[i * n + j] * x[j]).abs()).sum();
+                    assert_sum(out[k], want, abs, len, &std::format!("{plain} {count} {k}"));
                 }
             }
         }
