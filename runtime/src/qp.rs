@@ -59,8 +59,10 @@
 //! # Arithmetic
 //!
 //! With the `std` feature on x86-64 the dense kernels (factorization, inverse factor,
-//! triangular solves, row products) run in AVX2+FMA copies when the CPU has both (detected at
-//! run time); their results differ from the baseline kernels' by rounding only.
+//! triangular solves, row products) and the vector kernels of the iteration (pricing's row
+//! values, J'n, combinations of rows of J, the back substitution with R, the Householder and
+//! Givens updates, the working set's KKT solve) run in AVX2+FMA copies when the CPU has both
+//! (detected at run time); their results differ from the baseline kernels' by rounding only.
 //!
 //! # Multipliers (sign convention)
 //!
