@@ -12,9 +12,10 @@
 //! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{
-    Factor, axpy, back_solve, block_reflect, cholesky, cholesky_inverse, combine_rows, dot, dot4,
-    forward_solve, forward_solve_four, invert_factor, lower_row_norm, reflect_four, rotate,
-    row_products, row_squares, two_rows,
+    Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
+    combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
+    lower_row_norm, reflect_four, rotate, row_products, row_squares, row_values, rows_times,
+    two_rows, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
@@ -26,8 +27,10 @@ const NONE: usize = usize::MAX;
 const CANDIDATES: usize = 16;
 
 /// A candidate (or bound) violated by at least this fraction of the last full pass's largest
-/// violation enters without a full pass ([`Kernel::most_violated`]).
-const PARTIAL: f64 = 0.5;
+/// violation enters without a full pass ([`Kernel::most_violated`]). On the qp bench's
+/// problems 0.3 beat 0.5 by 3..6 % in cold solves (a few more working-set changes at n 60 and
+/// 90, fewer full passes); 0.2 and 0.1 took markedly more changes.
+const PARTIAL: f64 = 0.3;
 
 /// Rows priced per call of [`Kernel::price_rows`] in a full pass.
 const PRICE_CHUNK: usize = 64;
@@ -63,6 +66,12 @@ impl Top {
         self.len = (self.len + 1).min(CANDIDATES);
     }
 }
+
+/// A round of [`Kernel::drop_negative_multipliers`] drops every inequality member whose
+/// multiplier is at most this fraction of the most negative one (all negative ones at once
+/// overshoot: at the bench's shift 0.05 the warm solve then needed 37 instead of 15
+/// iterations to add wrongly dropped members back).
+const DROP_FRACTION: f64 = 0.5;
 
 /// Working-set changes a warm start may take beyond 1.5 times the cost estimate of a cold
 /// start before the solve restarts cold.
@@ -555,36 +564,6 @@ fn finite(v: f64) -> bool {
 #[inline]
 fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & (x.abs() < INFINITY))
-}
-
-/// The working-set KKT solve shared by [`Kernel::equality_solve`] and [`Kernel::refine`]:
-/// with `d[..q] = b` on entry (the working sides), leaves `d[..q] = R^-T b + J1' lin` for the
-/// multipliers' back substitution and writes `out = J1 R^-T b - J2 J2' lin` (x, or a
-/// correction of x). `lin` is the linear term over its own length (n, or the working
-/// dimension).
-fn working_set_solve(
-    Jt: &[f64],
-    R: &[f64],
-    ld: usize,
-    q: usize,
-    nw: usize,
-    lin: &[f64],
-    d: &mut [f64],
-    out: &mut [f64],
-) {
-    let len = lin.len();
-    // d[..q] = R^-T b (forward substitution), d[q..] = -J2' lin.
-    for k in 0..q {
-        let col = &R[k * ld..k * ld + k + 1];
-        d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
-    }
-    for j in q..nw {
-        d[j] = -dot(&Jt[j * ld..j * ld + len], lin);
-    }
-    combine_rows(Jt, ld, 0, &d[..nw], out);
-    for k in 0..q {
-        d[k] += dot(&Jt[k * ld..k * ld + len], lin);
-    }
 }
 
 /// g = (I - tau v v') g over entries k..len, with v = e_k + col[k+1..] (the layout of
@@ -1123,10 +1102,7 @@ impl Kernel<'_> {
         } else {
             self.equality_solve();
         }
-        while let Some(k) = self.most_negative_multiplier(0.0) {
-            self.drop_constraint(k);
-            self.equality_solve();
-        }
+        self.drop_negative_multipliers();
         Ok(false)
     }
 
@@ -1860,10 +1836,14 @@ impl Kernel<'_> {
         st
     }
 
-    /// The main loop: add the most violated constraint until none is violated.
+    /// The main loop: add the most violated constraint until none is violated. Every caller
+    /// enters with x and the multipliers of a direct solve of the working set (an equality
+    /// solve, or the deferred start's) and no negative multiplier: if no constraint is
+    /// violated at the first pass, there is no drift to shed and x is the solution.
     fn iterate(&mut self) -> Status {
         let n = self.n;
-        let mut refined = false;
+        // x comes from a solve of the working set, not from incremental updates.
+        let mut refined = true;
         self.reset_path();
         self.prepare_pricing();
         loop {
@@ -2092,22 +2072,11 @@ impl Kernel<'_> {
         let n = self.n;
         let tol = self.s.primal_tol;
         let (path, hpath) = (self.path, self.hpath);
-        for group in idx.chunks(4) {
-            let take = group.len();
-            let mut quad = [group[0]; 4];
-            quad[..take].copy_from_slice(group);
-            let vals = {
-                // Four supports: the common prefix in one pass, then each row's tail.
-                let rows = quad.map(|i| self.row(i));
-                let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
-                let x = &self.w.x[..n];
-                let mut v = dot4(rows, &x[..common]);
-                for (vk, r) in v.iter_mut().zip(rows) {
-                    *vk += dot(&r[common..], &x[common..r.len()]);
-                }
-                v
-            };
-            for (&i, &ax) in group.iter().zip(&vals) {
+        for chunk in idx.chunks(PRICE_CHUNK) {
+            // a_i'x of the chunk's rows in one kernel call (four rows per pass over x).
+            let mut vals = [0.0f64; PRICE_CHUNK];
+            row_values(self.A, n, self.row_len, chunk, &self.w.x[..n], &mut vals);
+            for (&i, &ax) in chunk.iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
                 if !v.is_finite() {
@@ -2296,16 +2265,7 @@ impl Kernel<'_> {
             let row = &A[i * n..i * n + self.row_len[i].min(n)];
             let t = self.w.slot[i];
             let Jt = &*self.w.Jt;
-            let jr = |j: usize| &Jt[j * ld..j * ld + nw];
-            let quads = nw / 4;
-            for b in 0..quads {
-                let j = 4 * b;
-                let v = dot4([jr(j), jr(j + 1), jr(j + 2), jr(j + 3)], row);
-                d[j..j + 4].copy_from_slice(&v);
-            }
-            for (j, dj) in d.iter_mut().enumerate().skip(4 * quads) {
-                *dj = dot(&jr(j)[..row.len()], row);
-            }
+            rows_times(Jt, ld, row, d);
             for (j, dj) in d.iter_mut().enumerate() {
                 let v = if t != NONE { *dj - Jt[j * ld + t] } else { *dj };
                 *dj = s * v;
@@ -2325,12 +2285,7 @@ impl Kernel<'_> {
     fn back_substitute_d(&mut self) {
         let (ld, q) = (self.cap, self.q);
         self.w.r[..q].copy_from_slice(&self.w.d[..q]);
-        for k in (0..q).rev() {
-            let col = &self.w.R[k * ld..k * ld + k + 1];
-            let rk = self.w.r[k] / col[k];
-            self.w.r[k] = rk;
-            axpy(-rk, &col[..k], &mut self.w.r[..k]);
-        }
+        back_substitute(self.w.R, ld, q, self.w.r);
     }
 
     /// Adds c if its normal is independent of the working set (multiplier 0), giving a soft
@@ -2367,15 +2322,9 @@ impl Kernel<'_> {
             let v0 = x0 - alpha;
             self.w.d[q] = v0;
             let tau = 2.0 / (v0 * v0 + tail);
-            // w = Jt[q..]' v = z + (v0 - x0) Jt[q] = z - alpha Jt[q].
-            let w = &mut self.w.z[..nw];
-            axpy(-alpha, &self.w.Jt[q * ld..q * ld + nw], w);
-            for (k, vk) in self.w.d[q..nw].iter().enumerate() {
-                if *vk != 0.0 {
-                    let j = q + k;
-                    axpy(-tau * vk, w, &mut self.w.Jt[j * ld..j * ld + nw]);
-                }
-            }
+            // w = Jt[q..]' v = z + (v0 - x0) Jt[q] = z - alpha Jt[q], then the rows.
+            let (d, w) = (&self.w.d[q..nw], &mut self.w.z[..nw]);
+            householder_rows(self.w.Jt, ld, q, d, alpha, tau, w);
             self.w.d[q] = alpha;
         }
         self.w.R[q * ld..q * ld + q + 1].copy_from_slice(&self.w.d[..q + 1]);
@@ -2391,6 +2340,29 @@ impl Kernel<'_> {
         self.w.uact[q] = mult;
         self.q = q + 1;
         self.set_state(c, side);
+    }
+
+    /// Drops the negative multipliers of the starting working set: per round the most
+    /// negative one and every other at most [`DROP_FRACTION`] times it (last first: the
+    /// earlier positions stay), then one equality solve, until none is negative. Each round
+    /// leaves x the minimizer on the remaining set, so the dual active-set invariant holds
+    /// at the end as after dropping the most negative one per equality solve, in fewer
+    /// solves (q rounds at most: each drops at least one member).
+    fn drop_negative_multipliers(&mut self) {
+        while let Some(worst) = self.most_negative_multiplier(0.0) {
+            let cut = DROP_FRACTION * self.w.uact[worst];
+            let mut dropped = false;
+            for k in (0..self.q).rev() {
+                if self.w.uact[k] <= cut && !self.is_equality(self.w.act_id[k]) {
+                    self.drop_constraint(k);
+                    dropped = true;
+                }
+            }
+            if !dropped {
+                return;
+            }
+            self.equality_solve();
+        }
     }
 
     /// Removes working member k and restores the triangular R by rotations.
@@ -2455,7 +2427,7 @@ impl Kernel<'_> {
             self.w.d[k] = self.rhs(self.w.act_id[k], self.w.act_side[k]);
         }
         let (Jt, R, d, x) = (&*self.w.Jt, &*self.w.R, &mut *self.w.d, &mut *self.w.x);
-        working_set_solve(Jt, R, ld, q, nw, &f[..n], d, &mut x[..nw]);
+        working_set_solve(Jt, R, ld, q, &f[..n], d, &mut x[..nw]);
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
     }
@@ -2509,7 +2481,7 @@ impl Kernel<'_> {
             &*self.w.z,
             &mut *self.w.r,
         );
-        working_set_solve(Jt, R, ld, q, nw, &g[..nw], d, &mut dx[..nw]);
+        working_set_solve(Jt, R, ld, q, &g[..nw], d, &mut dx[..nw]);
         let dx_ok = self.w.r[..nw].iter().all(|v| v.is_finite());
         if !dx_ok {
             return;
