@@ -8,17 +8,11 @@ use std::time::Duration;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use mpc_runtime::qp::{Active, Constraint, QpSolver, Settings, Status, VecStorage};
+use mpc_runtime::qp::Constraint;
 
 #[path = "common/mpc.rs"]
 mod mpc;
-use mpc::{Mpc, mpc_problem};
-
-fn kernel_for(p: &Mpc) -> QpSolver<VecStorage> {
-    let mut s = QpSolver::new(VecStorage::new(p.n, p.m), Settings::default()).unwrap();
-    s.load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u).unwrap();
-    s
-}
+use mpc::{Case, Mpc, case};
 
 /// clarabel data of the same problem (setup and solve are timed together per call).
 struct ClarabelQp {
@@ -78,16 +72,12 @@ fn clarabel_solve(c: &ClarabelQp) -> f64 {
 /// `shift` perturbs the initial state (and H) of the timed tick relative to the tick that
 /// gives the warm working set: 0.01 is roughly 10 ms of motion, 0.05 a large jump.
 fn bench_case(c: &mut Criterion, group: &str, n: usize, m: usize, shift: f64) {
-    let p0 = mpc_problem(n, m, 7, 0.0);
-    let p1 = mpc_problem(n, m, 7, shift);
-    let mut s0 = kernel_for(&p0);
-    assert_eq!(s0.solve(), Status::Solved);
-    let warm: Vec<Active> = s0.working_set().collect();
-    let mut cold = kernel_for(&p1);
-    assert_eq!(cold.solve(), Status::Solved);
-    let mut warm_solver = kernel_for(&p1);
-    warm_solver.set_working_set(&warm);
-    assert_eq!(warm_solver.solve_warm(), Status::Solved);
+    let Case {
+        p: p1,
+        mut cold,
+        warm: mut warm_solver,
+        set: warm,
+    } = case(n, m, shift);
     let cq = clarabel_for(&p1);
     let obj_ref = clarabel_solve(&cq);
     assert!((obj_ref - cold.objective()).abs() < 1e-6 * (1.0 + obj_ref.abs()));

@@ -13,11 +13,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use mpc_runtime::qp::{Active, QpSolver, Settings, Status, VecStorage};
-
 #[path = "../benches/common/mpc.rs"]
 mod mpc;
-use mpc::{Mpc, mpc_problem};
+use mpc::{Case, case};
 
 /// The bench's cases: (n, m, shift).
 const CASES: [(usize, usize, f64); 6] = [
@@ -28,12 +26,6 @@ const CASES: [(usize, usize, f64); 6] = [
     (90, 420, 0.01),
     (120, 560, 0.01),
 ];
-
-fn kernel_for(p: &Mpc) -> QpSolver<VecStorage> {
-    let mut s = QpSolver::new(VecStorage::new(p.n, p.m), Settings::default()).unwrap();
-    s.load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u).unwrap();
-    s
-}
 
 /// The least, over `batches` batches of about 2 ms, of the wall-clock time per call of `f`
 /// (us): on a shared machine some batches run without being preempted, and the least is
@@ -65,16 +57,12 @@ fn main() {
         if only.is_some_and(|o| o != k) {
             continue;
         }
-        let p0 = mpc_problem(n, m, 7, 0.0);
-        let p1 = mpc_problem(n, m, 7, shift);
-        let mut s0 = kernel_for(&p0);
-        assert_eq!(s0.solve(), Status::Solved);
-        let warm: Vec<Active> = s0.working_set().collect();
-        let mut cold = kernel_for(&p1);
-        assert_eq!(cold.solve(), Status::Solved);
-        let mut ws = kernel_for(&p1);
-        ws.set_working_set(&warm);
-        assert_eq!(ws.solve_warm(), Status::Solved);
+        let Case {
+            mut cold,
+            warm: mut ws,
+            set: warm,
+            ..
+        } = case(n, m, shift);
         let obj = (cold.objective(), ws.objective());
         let (ic, iw) = (cold.iterations(), ws.iterations());
         let tc = if which != "warm" {

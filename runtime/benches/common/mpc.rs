@@ -3,7 +3,7 @@
 //! prediction blocks.
 #![allow(non_snake_case, dead_code)]
 
-use mpc_runtime::qp::{QpSolver, Settings, Status, VecStorage};
+use mpc_runtime::qp::{Active, QpSolver, Settings, Status, VecStorage};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -141,4 +141,34 @@ pub fn mpc_problem(n: usize, m: usize, seed: u64, tick: f64) -> Mpc {
         l,
         u,
     }
+}
+
+/// The kernel loaded with `p`.
+pub fn kernel_for(p: &Mpc) -> QpSolver<VecStorage> {
+    let mut s = QpSolver::new(VecStorage::new(p.n, p.m), Settings::default()).unwrap();
+    s.load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u).unwrap();
+    s
+}
+
+/// One timed case: the problem of the tick `shift` after the one that gives the warm working
+/// set, a kernel for its cold solves and one for its warm solves, each solved once.
+pub struct Case {
+    pub p: Mpc,
+    pub cold: QpSolver<VecStorage>,
+    pub warm: QpSolver<VecStorage>,
+    pub set: Vec<Active>,
+}
+
+pub fn case(n: usize, m: usize, shift: f64) -> Case {
+    let p0 = mpc_problem(n, m, 7, 0.0);
+    let p = mpc_problem(n, m, 7, shift);
+    let mut s0 = kernel_for(&p0);
+    assert_eq!(s0.solve(), Status::Solved);
+    let set: Vec<Active> = s0.working_set().collect();
+    let mut cold = kernel_for(&p);
+    assert_eq!(cold.solve(), Status::Solved);
+    let mut warm = kernel_for(&p);
+    warm.set_working_set(&set);
+    assert_eq!(warm.solve_warm(), Status::Solved);
+    Case { p, cold, warm, set }
 }
