@@ -112,7 +112,7 @@ dispatch! {
     /// out[k] = a_i'x for the rows i = idx[k] (at most out.len() of them) of a row-major
     /// matrix with n columns whose row i is `A[i n..i n + row_len[i].min(n)]`, four rows at a
     /// time ([`quad_values_in`]) in one call for the whole list (a call per four rows cost 3..5 %
-/// of a solve).
+    /// of a solve).
     fn row_values / row_values_fused(A: &[f64], n: usize, row_len: &[usize], idx: &[usize], x: &[f64], out: &mut [f64]) = row_values_in;
 }
 
