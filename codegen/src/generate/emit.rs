@@ -140,6 +140,8 @@ fn emit_sizes(
         pub const ROWS_PER_STAGE: usize = #per_stage;
         /// All general rows of the QP.
         pub const ROWS: usize = #rows;
+        /// Every row of a stage is one of those: condense writes the bounds and |a|^2 of each.
+        const _: () = assert!(ROWS_PER_STAGE == 2 * JOINTS + CONTACTS * CONTACT_ROWS);
     }
 }
 
@@ -237,6 +239,28 @@ fn emit_joint_tables(spec: &Spec, tables: &[JointTables]) -> TokenStream {
                 while m < STEPS {
                     t[m][a] = JOINT_RHO[a][m];
                     m += 1;
+                }
+                a += 1;
+            }
+            t
+        };
+        /// ROW_SQ[s][0][a] = sum_{m <= s} RHO[m][a]^2, |a|^2 of the motor velocity row of joint a
+        /// at stage k = s + 1 (eq. 6), and ROW_SQ[s][1][a] = sum_{m <= s} SIGMA[m][0][a]^2, that
+        /// of its joint torque row (eq. 5, 23) and the weight of d[a]^2 in |a|^2 of a contact row
+        /// d' tau_hat (eq. 3): the kernel is given the squared row lengths instead of summing
+        /// the rows (evaluated at compile time).
+        const ROW_SQ: [[[f64; JOINTS]; 2]; STEPS] = {
+            let mut t = [[[0.0; JOINTS]; 2]; STEPS];
+            let mut a = 0;
+            while a < JOINTS {
+                let (mut v, mut q) = (0.0, 0.0);
+                let mut s = 0;
+                while s < STEPS {
+                    v += RHO[s][a] * RHO[s][a];
+                    q += SIGMA[s][0][a] * SIGMA[s][0][a];
+                    t[s][0][a] = v;
+                    t[s][1][a] = q;
+                    s += 1;
                 }
                 a += 1;
             }
@@ -769,7 +793,7 @@ fn emit_condense() -> TokenStream {
                     c += 0.5 * DT * R_THETA_DOT * v * v;
                 }
             }
-            let qp::QpData { H, f, A, l, u, .. } = self.kernel.data_mut();
+            let (qp::QpData { H, f, A, l, u, .. }, sq) = self.kernel.data_and_row_squares_mut();
             // Gradient: f[(j,a)] = sum_k sigma_a(k-1-j) . v_k[a] plus R_theta_dot on theta_dot
             // (eq. 26).
             for j in 0..STEPS {
@@ -898,6 +922,8 @@ fn emit_condense() -> TokenStream {
                     u[rv] = MOTOR_VELOCITY_MAX[a] - v;
                     l[rs] = -SPRING_TORQUE_MAX[a] - tau[a];
                     u[rs] = SPRING_TORQUE_MAX[a] - tau[a];
+                    sq[rv] = ROW_SQ[s][0][a];
+                    sq[rs] = ROW_SQ[s][1][a];
                 }
                 for i in 0..CONTACTS {
                     let active = p.modes[s][i] == ContactMode::Balancing;
@@ -907,15 +933,18 @@ fn emit_condense() -> TokenStream {
                         if !active {
                             // A contact out of balancing mode leaves its rows free (and zero).
                             row.fill(0.0);
+                            sq[r] = 0.0;
                             l[r] = f64::NEG_INFINITY;
                             u[r] = f64::INFINITY;
                             continue;
                         }
                         let d = &d[i][q];
-                        let mut free = 0.0;
+                        let (mut free, mut norm2) = (0.0, 0.0);
                         for a in 0..JOINTS {
                             free += d[a] * tau[a];
+                            norm2 += d[a] * d[a] * ROW_SQ[s][1][a];
                         }
+                        sq[r] = norm2;
                         for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
                             for a in 0..JOINTS {
                                 block[a] = d[a] * SIGMA[s - j][0][a];

@@ -117,6 +117,9 @@ pub struct QpSolver<S: Storage> {
     unfolded: usize,
     /// The last solve built its warm working set four members at a time.
     blocked: bool,
+    /// The caller wrote |a_i|^2 of every row through [`Self::data_and_row_squares_mut`] for
+    /// the next solve; any other access to the data clears it.
+    given_squares: bool,
     status: Status,
     objective: f64,
 }
@@ -201,6 +204,7 @@ impl<S: Storage> QpSolver<S> {
             restarted: false,
             unfolded: 0,
             blocked: false,
+            given_squares: false,
             status: Status::Unsolved,
             objective: f64::NAN,
         })
@@ -233,7 +237,21 @@ impl<S: Storage> QpSolver<S> {
 
     /// The problem data, to fill in place before [`Self::solve`].
     pub fn data_mut(&mut self) -> QpData<'_> {
+        self.given_squares = false;
         self.storage.parts().0
+    }
+
+    /// The problem data and m slots for the squared row lengths |a_i|^2 (over the row's
+    /// support, without a soft row's slack), to fill in place before the next solve, which
+    /// then takes those instead of computing them from A: for a caller that knows them at
+    /// less cost (rows with constant entries, rows that are a multiple of a known one). Every
+    /// slot must be written with |a_i|^2 of the row as loaded (to rounding): a slot is not
+    /// checked against A and keeps no value from an earlier solve. Only the next solve uses
+    /// them; [`Self::data_mut`] or [`Self::load`] in between reverts to computing them.
+    pub fn data_and_row_squares_mut(&mut self) -> (QpData<'_>, &mut [f64]) {
+        self.given_squares = true;
+        let (data, w) = self.storage.parts();
+        (data, w.rnorm)
     }
     pub fn data(&self) -> QpDataRef<'_> {
         self.storage.data()
@@ -441,6 +459,7 @@ impl<S: Storage> QpSolver<S> {
             nfold: 0,
             unfolded: 0,
             blocked: false,
+            given_squares: self.given_squares,
             li_stale: false,
             restarted: false,
             deferred: false,
@@ -472,6 +491,7 @@ impl<S: Storage> QpSolver<S> {
         self.restarted = k.restarted;
         self.unfolded = k.unfolded;
         self.blocked = k.blocked;
+        self.given_squares = false;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
             _ => k.objective(),
@@ -506,6 +526,8 @@ struct Kernel<'a> {
     unfolded: usize,
     /// A start of this solve was built by [`Kernel::add_blocked`].
     blocked: bool,
+    /// rnorm holds the caller's |a_i|^2 ([`QpSolver::data_and_row_squares_mut`]).
+    given_squares: bool,
     /// Li no longer is the inverse factor of the Hessian in use (a row was unfolded in place):
     /// [`Kernel::hnorm_row_inv`] reads J instead.
     li_stale: bool,
@@ -811,8 +833,11 @@ impl Kernel<'_> {
             }
         }
         let mut zero_row = None;
-        // |a_i|^2 of every row into rnorm first (one kernel call), then the checks row by row.
-        row_squares(self.A, n, self.row_len, self.w.rnorm);
+        // |a_i|^2 of every row into rnorm first (one kernel call, unless the caller gave
+        // them), then the checks row by row.
+        if !self.given_squares {
+            row_squares(self.A, n, self.row_len, self.w.rnorm);
+        }
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
