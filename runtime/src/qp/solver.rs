@@ -378,6 +378,11 @@ impl<S: Storage> QpSolver<S> {
     pub fn bound_duals(&self) -> &[f64] {
         self.storage.work().zb
     }
+    /// The row lengths the last solve priced with: |a_i| of a hard row, |[a_i; -1]| of a
+    /// soft one (computed from A, or from [`Self::data_and_row_squares_mut`]'s squares).
+    pub fn row_norms(&self) -> &[f64] {
+        self.storage.work().rnorm
+    }
 
     /// The working set of the last solve: where [`Self::solve_warm`] starts next time.
     pub fn working_set(&self) -> impl Iterator<Item = Active> + '_ {

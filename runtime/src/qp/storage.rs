@@ -89,6 +89,7 @@ pub struct WorkRef<'a> {
     pub(crate) act_id: &'a [usize],
     pub(crate) act_side: &'a [i8],
     pub(crate) sl: &'a [f64],
+    pub(crate) rnorm: &'a [f64],
 }
 
 mod sealed {
@@ -185,6 +186,7 @@ macro_rules! parts_impl {
                 act_id: &self.act_id[..],
                 act_side: &self.act_side[..],
                 sl: &self.sl[..],
+                rnorm: &self.rnorm[..],
             }
         }
     };
