@@ -45,30 +45,31 @@ fn run<S: Generated>(file: &str, mode: &str, rounds: usize) {
             }
             per_round.push((total - round_start).as_secs_f64() * 1e6 / (SEQUENCES * TICKS) as f64);
         }
-    }
-    for _ in 0..if mode == "warm_repeat" { 0 } else { rounds } {
-        let round_start = total;
-        for seq in &seqs {
-            solver.reset_warm_start();
-            solver.fixed_params().clone_from(&seq.fixed[0]);
-            solver.solve();
-            for fixed in &seq.fixed[1..] {
-                if mode == "warm_same" {
+    } else {
+        for _ in 0..rounds {
+            let round_start = total;
+            for seq in &seqs {
+                solver.reset_warm_start();
+                solver.fixed_params().clone_from(&seq.fixed[0]);
+                solver.solve();
+                for fixed in &seq.fixed[1..] {
+                    if mode == "warm_same" {
+                        solver.fixed_params().clone_from(fixed);
+                        solver.solve();
+                    }
+                    let start = Instant::now();
+                    if mode == "cold" {
+                        solver.reset_warm_start();
+                    }
                     solver.fixed_params().clone_from(fixed);
-                    solver.solve();
+                    let r = black_box(solver.solve());
+                    total += start.elapsed();
+                    ticks += 1;
+                    iters += r.iterations;
                 }
-                let start = Instant::now();
-                if mode == "cold" {
-                    solver.reset_warm_start();
-                }
-                solver.fixed_params().clone_from(fixed);
-                let r = black_box(solver.solve());
-                total += start.elapsed();
-                ticks += 1;
-                iters += r.iterations;
             }
+            per_round.push((total - round_start).as_secs_f64() * 1e6 / (SEQUENCES * TICKS) as f64);
         }
-        per_round.push((total - round_start).as_secs_f64() * 1e6 / (SEQUENCES * TICKS) as f64);
     }
     per_round.sort_by(f64::total_cmp);
     println!(
