@@ -478,6 +478,54 @@ impl Params {
 }
 /// The QP kernel at this problem's size.
 pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, WORKING>>;
+/// The rows of A as the kernel's row products ([`qp::RowProducts`]) for the warm
+/// start's check: the motor velocity and joint torque rows of a stage from RHO and
+/// SIGMA (per joint a convolution of the plan, as the rows are lower-triangular
+/// Toeplitz), a contact row as d' times its stage's joint torque products (the row is
+/// d times the joint torque rows), instead of a pass over the stored rows.
+#[derive(Debug, Clone)]
+pub struct Rows {
+    /// d of every contact row (as written by `condense`).
+    d: [[[f64; JOINTS]; CONTACT_ROWS]; CONTACTS],
+    /// Contact i is in balancing mode at stage s (else its rows are zero).
+    active: [[bool; CONTACTS]; STEPS],
+}
+impl qp::RowProducts for Rows {
+    fn row_products(&self, x: &[f64], out: &mut [f64]) {
+        let (Some(x), Some(out)) = (
+            x.first_chunk::<VARIABLES>(),
+            out.first_chunk_mut::<ROWS>(),
+        ) else {
+            out.fill(f64::NAN);
+            return;
+        };
+        for s in 0..STEPS {
+            let (mut v, mut t) = ([0.0; JOINTS], [0.0; JOINTS]);
+            for j in 0..=s {
+                let (rh, sg) = (&RHO[s - j], &SIGMA[s - j][0]);
+                let xj = &x[j * JOINTS..][..JOINTS];
+                for a in 0..JOINTS {
+                    v[a] += rh[a] * xj[a];
+                    t[a] += sg[a] * xj[a];
+                }
+            }
+            let base = s * ROWS_PER_STAGE;
+            out[base..base + JOINTS].copy_from_slice(&v);
+            out[base + JOINTS..base + 2 * JOINTS].copy_from_slice(&t);
+            for i in 0..CONTACTS {
+                for q in 0..CONTACT_ROWS {
+                    let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
+                    let d = &self.d[i][q];
+                    let mut acc = 0.0;
+                    for a in 0..JOINTS {
+                        acc += d[a] * t[a];
+                    }
+                    out[r] = if self.active[s][i] { acc } else { 0.0 };
+                }
+            }
+        }
+    }
+}
 /// The solver: owns the parameters, the condensing workspace, the QP kernel with its
 /// previous working set (warm start), and the outputs. Nothing allocates after `new`.
 #[derive(Debug)]
@@ -506,6 +554,8 @@ pub struct Solver {
     tau_d: [[f64; JOINTS]; STEPS + 1],
     tau_d_dot: [[f64; JOINTS]; STEPS + 1],
     tau_d_ddot: [[f64; JOINTS]; STEPS + 1],
+    /// The rows of the last condensing as row products for the kernel.
+    rows: Rows,
     /// [plan; slacks of the soft rows in row order].
     solution: [f64; PLAN + SLACKS],
     objective: f64,
@@ -552,6 +602,10 @@ impl Solver {
             tau_d: [[0.0; JOINTS]; STEPS + 1],
             tau_d_dot: [[0.0; JOINTS]; STEPS + 1],
             tau_d_ddot: [[0.0; JOINTS]; STEPS + 1],
+            rows: Rows {
+                d: [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS],
+                active: [[false; CONTACTS]; STEPS],
+            },
             solution: [0.0; PLAN + SLACKS],
             objective: f64::NAN,
         })
@@ -559,6 +613,10 @@ impl Solver {
     /// The QP kernel, for inspection (multipliers, working set).
     pub fn kernel(&self) -> &Kernel {
         &self.kernel
+    }
+    /// The row products the kernel was given for the last solve's rows.
+    pub fn rows(&self) -> &Rows {
+        &self.rows
     }
     /// Builds the dense condensed QP 1/2 x'Hx + f'x + c, l <= Ax <= u, lb <= x <= ub in
     /// the kernel's storage, H as its blocks H_j,i with i <= j: the kernel reads the lower
@@ -831,6 +889,7 @@ impl Solver {
                 }
             }
         }
+        self.rows.d = d;
         for s in 0..STEPS {
             let base = s * ROWS_PER_STAGE;
             let tau = &self.tau_free[s][0];
@@ -847,6 +906,7 @@ impl Solver {
             }
             for i in 0..CONTACTS {
                 let active = p.modes[s][i] == ContactMode::Balancing;
+                self.rows.active[s][i] = active;
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
                     let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
@@ -978,7 +1038,7 @@ impl PredictiveSolver for Solver {
                 iterations: 0,
             };
         }
-        let status = match self.kernel.solve_warm() {
+        let status = match self.kernel.solve_warm_with_rows(&self.rows) {
             qp::Status::Solved => MpcStatus::Solved,
             qp::Status::PrimalInfeasible { .. } => MpcStatus::Infeasible,
             qp::Status::MaxIterations => MpcStatus::MaxIterations,

@@ -118,6 +118,17 @@ pub use solver::QpSolver;
 pub use storage::VecStorage;
 pub use storage::{ArrayStorage, QpData, QpDataRef, Storage, Work};
 
+/// Row products a_i'x computed by the caller from the structure of its rows, for
+/// [`QpSolver::solve_warm_with_rows`] (a condensed MPC's rows are Toeplitz in the plan, so
+/// A x is a short convolution per input where a pass over A reads every stored entry).
+pub trait RowProducts {
+    /// Writes `out[i] = a_i'x` for every row i of the data as loaded for the solve (over the
+    /// row's support, without a soft row's slack), to rounding: x has n entries, out m. The
+    /// kernel does not check them against A; a wrong product can make it accept a warm
+    /// working set whose x violates that row.
+    fn row_products(&self, x: &[f64], out: &mut [f64]);
+}
+
 /// Magnitude from which a bound counts as infinite.
 pub const INFINITY: f64 = 1e20;
 

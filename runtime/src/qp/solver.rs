@@ -18,7 +18,10 @@ use super::linalg::{
     two_rows, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
-use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
+use super::{
+    Active, Constraint, HARD, INFINITY, InputError, RowProducts, Settings, SetupError, Side,
+    Status,
+};
 
 /// `slot[i]` of a row without a slack coordinate.
 const NONE: usize = usize::MAX;
@@ -432,7 +435,7 @@ impl<S: Storage> QpSolver<S> {
     /// Cold start: from the unconstrained minimum (plus equalities).
     pub fn solve(&mut self) -> Status {
         self.q = 0;
-        self.run(false)
+        self.run(false, None)
     }
 
     /// Warm start from the stored working set (the previous solve's, or
@@ -443,10 +446,20 @@ impl<S: Storage> QpSolver<S> {
     /// the iterations of both phases count). Soft members are first folded into the Hessian
     /// (module docs of [`super`]).
     pub fn solve_warm(&mut self) -> Status {
-        self.run(true)
+        self.run(true, None)
     }
 
-    fn run(&mut self, warm: bool) -> Status {
+    /// [`Self::solve_warm`] with the row products a_i'x of the warm start's violation check
+    /// (every row at the warm set's x) computed by `rows` instead of by a pass over A: for a
+    /// caller whose rows have a structure that makes A x cheaper than reading A (Toeplitz rows
+    /// of a condensed MPC, rows that are multiples of others). `rows` must give the products
+    /// of the rows as loaded for this solve, to rounding ([`RowProducts`]); the iteration, if
+    /// the warm set is not optimal, prices rows from A as always.
+    pub fn solve_warm_with_rows(&mut self, rows: &dyn RowProducts) -> Status {
+        self.run(true, Some(rows))
+    }
+
+    fn run(&mut self, warm: bool, rows: Option<&dyn RowProducts>) -> Status {
         let (n, m, cap) = (self.n, self.m, self.cap);
         let q_warm = if warm { self.q } else { 0 };
         let (data, w) = self.storage.parts();
@@ -482,6 +495,7 @@ impl<S: Storage> QpSolver<S> {
             u: data.u,
             rho: data.rho,
             row_len: data.row_len,
+            rows,
             w,
             cand: [0; CANDIDATES],
             ncand: 0,
@@ -564,6 +578,9 @@ struct Kernel<'a> {
     u: &'a [f64],
     rho: &'a [f64],
     row_len: &'a [usize],
+    /// The caller's row products for [`Kernel::violation_free`]
+    /// ([`QpSolver::solve_warm_with_rows`]); None: from A.
+    rows: Option<&'a dyn RowProducts>,
     w: Work<'a>,
     /// Rows most violated at the last pricing pass (`cand[..ncand]`).
     cand: [usize; CANDIDATES],
@@ -1457,8 +1474,12 @@ impl Kernel<'_> {
                 return false;
             }
         }
-        // a_i'x of every row into y (written only by finish_duals later).
-        row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y);
+        // a_i'x of every row into y (written only by finish_duals later): the caller's
+        // products if it gave them, else one pass over A.
+        match self.rows {
+            Some(rows) => rows.row_products(&self.w.x[..n], self.w.y),
+            None => row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y),
+        }
         for i in 0..self.m {
             let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
             if self.w.rstate[i] != 0 || nrm == 0.0 {
