@@ -50,7 +50,9 @@
 //! `J'n` is `L^-1 n` and the Householder reflections of the members before it (no pass over
 //! J). If then every multiplier is >= 0 and no constraint is violated, that is the solution
 //! and neither J nor L^-1 is formed: a tick without a working-set change costs the
-//! factorization, a triangular solve per member and one pass over the rows. Else J is formed
+//! factorization, a triangular solve per member and one pass over the rows (or the caller's
+//! row products, [`QpSolver::solve_warm_with_rows`], for rows whose structure makes A x cheaper
+//! than reading A). Else J is formed
 //! from the reflections and the solve goes on as from any start. The members are reduced four
 //! at a time (a soft member's slack coordinate joins with it) and J is formed by blocks of
 //! four reflections, at any size of the set ([`QpSolver::warm_blocked`]), when every member

@@ -114,7 +114,10 @@ fn given_row_products_decide_the_warm_check() {
         calls += cols.calls.get();
         assert_eq!(given.iterations(), plain.iterations(), "rep {rep}");
         for (a, b) in given.x().iter().zip(plain.x()) {
-            assert!((a - b).abs() <= 1e-10 * (1.0 + b.abs()), "rep {rep}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-10 * (1.0 + b.abs()),
+                "rep {rep}: {a} vs {b}"
+            );
         }
         if st != Status::Solved {
             continue;
@@ -136,6 +139,12 @@ fn given_row_products_decide_the_warm_check() {
         assert!(max_row_violation(&p, lied.x()) <= 1e-9);
     }
     assert!(compared >= 30, "{compared} solved instances compared");
-    assert!(calls >= compared / 2, "the given products were used {calls} times");
-    assert!(believed >= 3, "{believed} warm checks decided by the wrong products");
+    assert!(
+        calls >= compared / 2,
+        "the given products were used {calls} times"
+    );
+    assert!(
+        believed >= 3,
+        "{believed} warm checks decided by the wrong products"
+    );
 }

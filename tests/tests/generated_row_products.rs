@@ -42,7 +42,9 @@ macro_rules! row_products_test {
                             }
                             let k = solver.kernel();
                             let random: Vec<f64> = (0..VARIABLES)
-                                .map(|j| 50.0 * (0.37 * (j + 7 * t + 13 * index as usize) as f64).sin())
+                                .map(|j| {
+                                    50.0 * (0.37 * (j + 7 * t + 13 * index as usize) as f64).sin()
+                                })
                                 .collect();
                             for x in [k.x(), &random[..]] {
                                 out.fill(f64::NAN);

@@ -19,8 +19,7 @@ use super::linalg::{
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{
-    Active, Constraint, HARD, INFINITY, InputError, RowProducts, Settings, SetupError, Side,
-    Status,
+    Active, Constraint, HARD, INFINITY, InputError, RowProducts, Settings, SetupError, Side, Status,
 };
 
 /// `slot[i]` of a row without a slack coordinate.
