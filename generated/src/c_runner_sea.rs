@@ -748,14 +748,15 @@ impl Solver {
                 }
                 let rows = &weighted[o][..count[o]];
                 if new_run {
-                    for a in 0..JOINTS {
-                        for b in 0..=a {
-                            let mut acc = 0.0;
-                            for &r in rows {
-                                acc += g[r] * self.T[r][a] * self.T[r][b];
+                    let Mo = &mut self.M[s][o];
+                    *Mo = [[0.0; JOINTS]; JOINTS];
+                    for &r in rows {
+                        let Tr = &self.T[r];
+                        for a in 0..JOINTS {
+                            let w = DT * g[r] * Tr[a];
+                            for b in 0..JOINTS {
+                                Mo[a][b] += w * Tr[b];
                             }
-                            self.M[s][o][a][b] = DT * acc;
-                            self.M[s][o][b][a] = DT * acc;
                         }
                     }
                 }
