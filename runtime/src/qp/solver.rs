@@ -500,6 +500,7 @@ impl<S: Storage> QpSolver<S> {
             ncand: 0,
             full_best: f64::INFINITY,
             hlam: f64::INFINITY,
+            deferred_quad: f64::NAN,
         };
         let status = k.solve(q_warm);
         self.q = k.q;
@@ -588,6 +589,10 @@ struct Kernel<'a> {
     full_best: f64,
     /// Bound on the largest eigenvalue of the scaled Hessian ([`Kernel::prepare_pricing`]).
     hlam: f64,
+    /// x'H_aug x of the solution when the solve ended with an accepted deferred start (the
+    /// square of J0^-1 x from [`Kernel::deferred_solve`], with x the same solve's; NaN
+    /// otherwise): [`Kernel::objective`] then needs no pass over H.
+    deferred_quad: f64,
 }
 
 /// A sum of squares below 1e38 bounds every entry below 1e19 (finite in the sense of
@@ -1060,6 +1065,7 @@ impl Kernel<'_> {
         let n = self.n;
         self.q = 0;
         self.nw = n;
+        self.deferred_quad = f64::NAN;
         self.w.slot.fill(NONE);
         self.w.sl.fill(0.0);
         self.w.bstate.fill(0);
@@ -1144,6 +1150,7 @@ impl Kernel<'_> {
             {
                 return Ok(true);
             }
+            self.deferred_quad = f64::NAN;
             self.materialize();
         } else {
             self.equality_solve();
@@ -1446,12 +1453,15 @@ impl Kernel<'_> {
         for k in (0..q).rev() {
             reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
         }
+        // g = J0^-1 x: [L'x; sqrt(rho) s], whose square is x'H_aug x.
+        let quad = dot(g, g);
         back_solve(Li, n, g);
         for t in n..nw {
             g[t] /= libm::sqrt(self.rho[self.w.coord_row[t]]);
         }
         self.back_substitute_d();
         self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+        self.deferred_quad = quad;
     }
 
     /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
@@ -2618,6 +2628,9 @@ impl Kernel<'_> {
     fn objective(&self) -> f64 {
         let n = self.n;
         let x = &*self.w.x;
+        if !self.deferred_quad.is_nan() {
+            return 0.5 * self.deferred_quad + dot(self.f, &x[..n]);
+        }
         let mut v = 0.0;
         for i in 0..n {
             let row = &self.H[i * n..i * n + i];
