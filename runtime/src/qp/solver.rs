@@ -468,6 +468,8 @@ impl<S: Storage> QpSolver<S> {
             li_stale: false,
             restarted: false,
             deferred: false,
+            nrefl: 0,
+            nrot: 0,
             equality_free: false,
             path: 0.0,
             hpath: 0.0,
@@ -541,6 +543,13 @@ struct Kernel<'a> {
     /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
     /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
     deferred: bool,
+    /// Reflections of the deferred start's J (the members it was built with, H_0 ..
+    /// H_{nrefl-1}); the drops since ([`Self::drop_deferred`]) follow as `nrot` Givens
+    /// rotations: J = J0 H_0 .. H_{nrefl-1} G_0 .. G_{nrot-1}, G_r acting on the columns
+    /// (j, j + 1) of J with j = `due[r]` and (c, s) = (`rinv[r]`, `hlow[r]`) (pricing's
+    /// scratch, which [`Self::iterate`] sets before any pricing).
+    nrefl: usize,
+    nrot: usize,
     /// No bound or row is an equality (lo = hi), found by [`Kernel::validate`]: the scans for
     /// equalities of the start are skipped.
     equality_free: bool,
@@ -604,6 +613,35 @@ fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
     let s = tau * (g[k] + dot(&col[k + 1..len], &g[k + 1..len]));
     g[k] -= s;
     axpy(-s, &col[k + 1..len], &mut g[k + 1..len]);
+}
+
+/// The rotations of a deferred start's drops ([`Kernel::nrot`]: indices, cosines, sines)
+/// applied in turn to g (g = G' g, the J' direction), or with `transpose` their transposes in
+/// reverse order (g = G g, the J direction).
+fn rotate_entries(rot: (&[usize], &[f64], &[f64]), g: &mut [f64], transpose: bool) {
+    let (idx, c, s) = rot;
+    let apply = |r: usize, g: &mut [f64]| {
+        let (j, cs, sn) = (idx[r], c[r], s[r]);
+        if sn != 0.0 && j + 1 < g.len() {
+            let (x, y) = (g[j], g[j + 1]);
+            if transpose {
+                g[j] = cs * x - sn * y;
+                g[j + 1] = cs * y + sn * x;
+            } else {
+                g[j] = cs * x + sn * y;
+                g[j + 1] = cs * y - sn * x;
+            }
+        }
+    };
+    if transpose {
+        for r in (0..idx.len()).rev() {
+            apply(r, g);
+        }
+    } else {
+        for r in 0..idx.len() {
+            apply(r, g);
+        }
+    }
 }
 
 /// The reflection that adds a member whose d = J'n is in `col` (the working dimension long)
@@ -1055,6 +1093,8 @@ impl Kernel<'_> {
         self.nfold = 0;
         self.li_stale = false;
         self.deferred = false;
+        self.nrefl = 0;
+        self.nrot = 0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
         let folded = fold && self.fold_warm(q_warm);
@@ -1121,6 +1161,15 @@ impl Kernel<'_> {
         }
         if self.deferred {
             self.deferred_solve();
+            // Negative multipliers leave without J while their rotations fit the store (x
+            // once after the last round).
+            if self.drop_round_deferred() {
+                self.deferred_multipliers();
+                while self.drop_round_deferred() {
+                    self.deferred_multipliers();
+                }
+                self.deferred_x();
+            }
             let kept = self.q - self.equalities;
             if 2 * kept >= self.usable
                 && self.most_negative_multiplier(0.0).is_none()
@@ -1398,44 +1447,68 @@ impl Kernel<'_> {
             .count();
     }
 
-    /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f and x = J0 Q y by the
-    /// reflections (forward, then backward) and two triangular solves with L.
+    /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f by the reflections
+    /// and a triangular solve with L, kept in blk[..nw] with R^-T b in blk[nw..nw + q] (the
+    /// drops rotate both, [`Self::drop_deferred`]); then the multipliers and x
+    /// ([`Self::deferred_multipliers`], [`Self::deferred_x`]).
     fn deferred_solve(&mut self) {
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         for k in 0..q {
             self.w.d[k] = self.rhs(self.w.act_id[k], self.w.act_side[k]);
         }
         let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
-        let (g, d) = (&mut self.w.x[..nw], &mut self.w.d[..nw]);
-        // g = J' f (slacks have no linear term).
-        g[..n].copy_from_slice(&self.f[..n]);
-        g[n..].fill(0.0);
-        forward_solve(Li, n, g);
+        let (h, t) = self.w.blk[..nw + q].split_at_mut(nw);
+        // h = J' f (slacks have no linear term).
+        h[..n].copy_from_slice(&self.f[..n]);
+        h[n..].fill(0.0);
+        forward_solve(Li, n, h);
         for k in 0..q {
-            reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
+            reflect(&R[k * ld..k * ld + nw], k, tau[k], h);
         }
-        // d[..q] = R^-T b; then y = (R^-T b, -J2' f) into g and d[..q] = R^-T b + J1' f.
+        // t = R^-T b.
+        let b = &self.w.d[..q];
         for k in 0..q {
             let col = &R[k * ld..k * ld + k + 1];
-            d[k] = (d[k] - dot(&col[..k], &d[..k])) / col[k];
+            t[k] = (b[k] - dot(&col[..k], &t[..k])) / col[k];
         }
-        for (gk, dk) in g[..q].iter_mut().zip(d[..q].iter_mut()) {
-            let old = *gk;
-            *gk = *dk;
-            *dk += old;
+        self.deferred_multipliers();
+        self.deferred_x();
+    }
+
+    /// The multipliers of a deferred start, R^-1 (R^-T b + J1' f) from blk
+    /// ([`Self::deferred_solve`]).
+    fn deferred_multipliers(&mut self) {
+        let (nw, ld, q) = (self.nw, self.cap, self.q);
+        let (h, t) = self.w.blk[..nw + q].split_at(nw);
+        for ((r, a), b) in self.w.r[..q].iter_mut().zip(&t[..q]).zip(&h[..q]) {
+            *r = a + b;
         }
-        for v in &mut g[q..] {
-            *v = -*v;
+        back_substitute(self.w.R, ld, q, self.w.r);
+        self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
+    }
+
+    /// x of a deferred start from blk ([`Self::deferred_solve`]): x = J0 Q G y with
+    /// y = (R^-T b, -J2' f), by the rotations and reflections backward and a triangular solve
+    /// with L'.
+    fn deferred_x(&mut self) {
+        let (n, nw, ld, q, nrefl) = (self.n, self.nw, self.cap, self.q, self.nrefl.max(self.q));
+        let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
+        let nrot = self.nrot;
+        let rot = (&self.w.due[..nrot], &self.w.rinv[..nrot], &self.w.hlow[..nrot]);
+        let (h, t) = self.w.blk[..nw + q].split_at(nw);
+        let g = &mut self.w.x[..nw];
+        g[..q].copy_from_slice(&t[..q]);
+        for (v, hv) in g[q..].iter_mut().zip(&h[q..]) {
+            *v = -hv;
         }
-        for k in (0..q).rev() {
+        rotate_entries(rot, g, true);
+        for k in (0..nrefl).rev() {
             reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
         }
         back_solve(Li, n, g);
         for t in n..nw {
             g[t] /= libm::sqrt(self.rho[self.w.coord_row[t]]);
         }
-        self.back_substitute_d();
-        self.w.uact[..q].copy_from_slice(&self.w.r[..q]);
     }
 
     /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
@@ -1491,7 +1564,7 @@ impl Kernel<'_> {
             return;
         }
         self.deferred = false;
-        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
+        let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.nrefl.max(self.q));
         // L^-1 into Jt, L^-T into Li (for Self::hnorm_row_inv).
         invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
         let Jt = &mut *self.w.Jt;
@@ -1510,6 +1583,99 @@ impl Kernel<'_> {
             block_reflect(self.w.R, ld, k, b, &self.w.z[k..k + b], Jt, nw, self.w.blk);
             k += b;
         }
+        // Then the drops' rotations, as [`Self::drop_rotating`] applies them to the rows of Jt.
+        for r in 0..self.nrot {
+            let (j, cs, sn) = (self.w.due[r], self.w.rinv[r], self.w.hlow[r]);
+            if sn != 0.0 && j + 1 < nw {
+                let (r0, r1) = two_rows(Jt, ld, j);
+                rotate(cs, sn, &mut r0[..nw], &mut r1[..nw]);
+            }
+        }
+        self.nrot = 0;
+        self.nrefl = 0;
+    }
+
+    /// One round of [`Self::drop_negative_multipliers`] on a deferred start, without J: each
+    /// member leaves by [`Self::drop_deferred`]. False (nothing done) if no multiplier is
+    /// negative or the round's rotations would not fit the store (m of them; the caller then
+    /// forms J and drops as from any start).
+    fn drop_round_deferred(&mut self) -> bool {
+        let Some(worst) = self.most_negative_multiplier(0.0) else {
+            return false;
+        };
+        let cut = DROP_FRACTION * self.w.uact[worst];
+        let drops = |k: usize| self.w.uact[k] <= cut && !self.is_equality(self.w.act_id[k]);
+        // Member k leaves a set of qq members with qq - 1 - k rotations (last first).
+        let (mut qq, mut need) = (self.q, 0);
+        for k in (0..self.q).rev() {
+            if drops(k) {
+                need += qq - 1 - k;
+                qq -= 1;
+            }
+        }
+        if qq == self.q || self.nrot + need > self.w.due.len() {
+            return false;
+        }
+        for k in (0..self.q).rev() {
+            if self.w.uact[k] <= cut && !self.is_equality(self.w.act_id[k]) {
+                self.drop_deferred(k);
+            }
+        }
+        true
+    }
+
+    /// [`Self::drop_constraint`] on a deferred start: R loses column k and the rotations that
+    /// make it triangular again are recorded (the store must hold q - 1 - k more) instead of
+    /// applied to J, and applied to J'f and R^-T b in blk ([`Self::deferred_solve`]: for the
+    /// remaining set they are the first q - 1 entries of the rotated ones). R's columns keep
+    /// the reflection vectors below their diagonal: column j becomes column j + 1's entries
+    /// 0..=j, its entry j + 1 (the subdiagonal until rotated away) waits in d; the same R,
+    /// in the same operations, as [`Self::drop_rotating`].
+    fn drop_deferred(&mut self, k: usize) {
+        let (ld, nw, q, r0) = (self.cap, self.nw, self.q, self.nrot);
+        if k >= q || r0 + (q - 1 - k) > self.w.due.len() {
+            return;
+        }
+        let c = self.w.act_id[k];
+        self.set_state(c, 0);
+        for j in k..q - 1 {
+            self.w.act_id[j] = self.w.act_id[j + 1];
+            self.w.act_side[j] = self.w.act_side[j + 1];
+            self.w.uact[j] = self.w.uact[j + 1];
+            self.w.d[j] = self.w.R[(j + 1) * ld + j + 1];
+            self.w
+                .R
+                .copy_within((j + 1) * ld..(j + 1) * ld + j + 1, j * ld);
+        }
+        let (h, t) = self.w.blk[..nw + q].split_at_mut(nw);
+        for j in k..q - 1 {
+            let (a, b) = (self.w.R[j * ld + j], self.w.d[j]);
+            let r = r0 + (j - k);
+            self.w.due[r] = j;
+            if b == 0.0 {
+                self.w.rinv[r] = 1.0;
+                self.w.hlow[r] = 0.0;
+                continue;
+            }
+            let hy = libm::hypot(a, b);
+            let (cs, sn) = (a / hy, b / hy);
+            self.w.rinv[r] = cs;
+            self.w.hlow[r] = sn;
+            self.w.R[j * ld + j] = hy;
+            for col in j + 1..q - 1 {
+                let (x, y) = (self.w.R[col * ld + j], self.w.R[col * ld + j + 1]);
+                self.w.R[col * ld + j] = cs * x + sn * y;
+                self.w.R[col * ld + j + 1] = cs * y - sn * x;
+            }
+            for v in [&mut *h, &mut *t] {
+                let (x, y) = (v[j], v[j + 1]);
+                v[j] = cs * x + sn * y;
+                v[j + 1] = cs * y - sn * x;
+            }
+        }
+        self.nrot = r0 + (q - 1 - k);
+        self.q = q - 1;
+        self.w.uact[q - 1] = 0.0;
     }
 
     /// Factorizes the folded Hessian Hf (only when rows were folded: a warm start without
@@ -2369,6 +2535,9 @@ impl Kernel<'_> {
         self.w.act_side[q] = side;
         self.w.uact[q] = mult;
         self.q = q + 1;
+        if self.deferred {
+            self.nrefl = q + 1;
+        }
         self.set_state(c, side);
     }
 
