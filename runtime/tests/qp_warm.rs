@@ -308,3 +308,103 @@ fn large_warm_sets_are_built_blocked_and_match_cold() {
     }
     assert_eq!(ticks, 27);
 }
+
+/// The solver's answer on p against a cold solve, the KKT residual and clarabel's objective.
+fn check_against_cold(
+    p: &Problem,
+    solver: &mpc_runtime::qp::QpSolver<mpc_runtime::qp::VecStorage>,
+    st: Status,
+    label: &str,
+) {
+    let mut cold = kernel(p, Settings::default());
+    assert_eq!(st, cold.solve(), "{label}");
+    assert_eq!(st, Status::Solved, "{label}");
+    for (a, b) in solver.x().iter().zip(cold.x()) {
+        assert!(
+            (a - b).abs() <= 1e-8 * (1.0 + b.abs()),
+            "{label}: {a} vs {b}"
+        );
+    }
+    let kkt = kkt_residual(p, solver.x(), solver.row_duals(), solver.bound_duals());
+    assert!(kkt < 1e-9, "{label}: KKT {kkt:e}");
+    let (rst, _, objr) = clarabel(p);
+    assert_eq!(rst, RefStatus::Solved, "{label}");
+    let obj = solver.objective();
+    assert!(
+        (obj - objr).abs() <= 1e-8 * (1.0 + objr.abs()),
+        "{label}: objective {obj} vs clarabel {objr}"
+    );
+}
+
+/// Warm sets of the optimal members plus rows inactive at the optimum (placed first, in the
+/// middle or last: negative multipliers at every position of R) drop the wrong members
+/// before J is formed (the deferred start's rotations): the drops alone reach the optimum
+/// (no iteration, the optimal set left) or leave violations for the iteration; either way
+/// the cold solution, KKT conditions and clarabel's objective. A problem with a single row
+/// and n bound members has fewer rotation slots (m) than its drops need: J is formed first.
+#[test]
+fn wrong_warm_members_are_dropped_before_j_is_formed() {
+    let mut rng = rng(15);
+    let (mut accepted, mut iterated, mut restarted) = (0, 0, 0);
+    for &(n, reps) in &[(9usize, 6usize), (30, 4), (47, 3)] {
+        for rep in 0..reps {
+            let p = many_active(&mut rng, n, 4 * n, n - 3);
+            let mut solver = kernel(&p, Settings::default());
+            assert_eq!(solver.solve(), Status::Solved);
+            let best: Vec<Active> = solver.working_set().collect();
+            // Rows strictly inside their sides at the optimum (the random ones after the
+            // equality), on a random side.
+            let extra: Vec<Active> = (n - 2..n + rep % 3)
+                .map(|i| Active {
+                    constraint: Constraint::Row(i),
+                    side: if uniform(&mut rng, 0.0, 1.0) < 0.5 {
+                        Side::Lower
+                    } else {
+                        Side::Upper
+                    },
+                })
+                .collect();
+            for place in 0..3 {
+                let label = format!("n={n} rep={rep} place={place}");
+                let mut warm = best.clone();
+                let at = [0, warm.len() / 2, warm.len()][place];
+                for (k, e) in extra.iter().enumerate() {
+                    warm.insert(at + k, *e);
+                }
+                solver.set_working_set(&warm);
+                let st = solver.solve_warm();
+                check_against_cold(&p, &solver, st, &label);
+                if solver.warm_restarted() {
+                    restarted += 1;
+                } else if solver.iterations() == 0 {
+                    accepted += 1;
+                } else {
+                    iterated += 1;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "wrong members dropped: {accepted} solved by the drops, {iterated} iterated, {restarted} restarted"
+    );
+    assert!(accepted >= 10 && iterated >= 3, "{accepted} / {iterated}");
+    // Bounds only (one row): all n lower bounds as the warm set, most of them wrong.
+    for &n in &[8usize, 21] {
+        let mut p = Problem::free(n, random_spd(&mut rng, n));
+        p.f = (0..n).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+        p.lb = vec![-0.1; n];
+        p.ub = vec![0.3; n];
+        let a: Vec<f64> = (0..n).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+        p.push_row(&a, -1.0, 1.0);
+        let mut solver = kernel(&p, Settings::default());
+        let warm: Vec<Active> = (0..n)
+            .map(|i| Active {
+                constraint: Constraint::Bound(i),
+                side: Side::Lower,
+            })
+            .collect();
+        solver.set_working_set(&warm);
+        let st = solver.solve_warm();
+        check_against_cold(&p, &solver, st, &format!("bounds n={n}"));
+    }
+}

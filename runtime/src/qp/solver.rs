@@ -1494,7 +1494,11 @@ impl Kernel<'_> {
         let (n, nw, ld, q, nrefl) = (self.n, self.nw, self.cap, self.q, self.nrefl.max(self.q));
         let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
         let nrot = self.nrot;
-        let rot = (&self.w.due[..nrot], &self.w.rinv[..nrot], &self.w.hlow[..nrot]);
+        let rot = (
+            &self.w.due[..nrot],
+            &self.w.rinv[..nrot],
+            &self.w.hlow[..nrot],
+        );
         let (h, t) = self.w.blk[..nw + q].split_at(nw);
         let g = &mut self.w.x[..nw];
         g[..q].copy_from_slice(&t[..q]);
