@@ -48,10 +48,12 @@
 //!
 //! A warm start without folded rows builds its working set without J first: a member's
 //! `J'n` is `L^-1 n` and the Householder reflections of the members before it (no pass over
-//! J). If then every multiplier is >= 0 and no constraint is violated, that is the solution
-//! and neither J nor L^-1 is formed: a tick without a working-set change costs the
-//! factorization, a triangular solve per member and one pass over the rows. Else J is formed
-//! from the reflections and the solve goes on as from any start. The members are reduced four
+//! J). Negative multipliers are then dropped without J as well (R is retriangulated by Givens
+//! rotations, which are recorded, and J'f and R^-T b rotated with it). If then no constraint
+//! is violated, that is the solution and neither J nor L^-1 is formed: a tick without a
+//! working-set change (or with members only leaving) costs the factorization, a triangular
+//! solve per member and one pass over the rows. Else J is formed from the reflections and
+//! the rotations and the solve goes on as from any start. The members are reduced four
 //! at a time (a soft member's slack coordinate joins with it) and J is formed by blocks of
 //! four reflections, at any size of the set ([`QpSolver::warm_blocked`]), when every member
 //! fits the capacity with its slack coordinate; else the set is built member by member,

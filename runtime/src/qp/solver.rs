@@ -1073,11 +1073,16 @@ impl Kernel<'_> {
     /// multipliers dropped. With `fold`, the soft warm members are folded into the Hessian
     /// instead ([`Self::fold_warm`]) unless the folded Hessian does not factorize.
     ///
-    /// Without folded rows a warm set is first built without J ([`Self::add_deferred`]): if
-    /// its multipliers are >= 0, no constraint is violated and the set keeps enough of its
-    /// members, it is the solution (returns true: J, L^-1 and the iteration are not needed,
-    /// which is what a tick without a working-set change costs); else J is formed
-    /// ([`Self::materialize`]) and the solve goes on as from any start.
+    /// Without folded rows a warm set is first built without J ([`Self::add_deferred`]) and
+    /// its negative multipliers are dropped in the rounds of
+    /// [`Self::drop_negative_multipliers`], still without J ([`Self::drop_round_deferred`]:
+    /// R is retriangulated, the rotations are recorded for J). If then no constraint is
+    /// violated and the set keeps enough of its members, it is the solution (returns true:
+    /// J, L^-1 and the iteration are not needed, which is what a tick without a working-set
+    /// change, or with only members leaving, costs); else J is formed ([`Self::materialize`])
+    /// and the solve goes on as from any start. (The qp bench's n 24 warm solve, 24 members
+    /// of which 5 leave in 3 rounds: 18.4..19.2 us with J formed before the drops, 13.5..13.7
+    /// us without.)
     fn start(&mut self, q_warm: usize, fold: bool) -> Result<bool, Status> {
         let n = self.n;
         self.q = 0;
