@@ -1125,5 +1125,5 @@ pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};
 mod vector;
 pub(crate) use vector::{
     back_substitute, combine_rows, dot4, householder_rows, lower_row_norm, rotate, row_values,
-    rows_times, working_set_solve,
+    rows_times, scaled_square, working_set_solve,
 };

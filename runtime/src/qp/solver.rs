@@ -15,7 +15,7 @@ use super::linalg::{
     Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
     combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
     lower_row_norm, reflect_four, rotate, row_products, row_squares, row_values, rows_times,
-    two_rows, working_set_solve,
+    scaled_square, two_rows, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{Active, Constraint, HARD, INFINITY, InputError, Settings, SetupError, Side, Status};
@@ -2335,20 +2335,7 @@ impl Kernel<'_> {
         if low.is_nan() {
             let n = self.n;
             let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
-            let mut acc = [0.0f64; 4];
-            let dg = &self.w.dscale[..row.len()];
-            let (rc, dc) = (row.chunks_exact(4), dg.chunks_exact(4));
-            let (rr, dr) = (rc.remainder(), dc.remainder());
-            for (a, d) in rc.zip(dc) {
-                for k in 0..4 {
-                    let v = a[k] * d[k];
-                    acc[k] += v * v;
-                }
-            }
-            let mut ss = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-            for (a, d) in rr.iter().zip(dr) {
-                ss += (a * d) * (a * d);
-            }
+            let ss = scaled_square(row, self.w.dscale);
             let slack = if self.soft(i) { 1.0 / self.rho[i] } else { 0.0 };
             low = libm::sqrt(ss / self.hlam + slack);
             self.w.hlow[i] = low;

@@ -43,6 +43,33 @@ fn lower_row_norm_in<M: Arith>(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -
 }
 
 dispatch! {
+    /// |Da|^2 = sum_k (a_k d_k)^2 for a row a and a scaling d at least as long (the lower
+    /// bound on a row's H^-1 length in pricing); four accumulators, summed as
+    /// (s0 + s2) + (s1 + s3), then the tail.
+    fn scaled_square / scaled_square_fused(a: &[f64], d: &[f64]) -> f64 = scaled_square_in;
+}
+
+#[inline(always)]
+fn scaled_square_in<M: Arith>(a: &[f64], d: &[f64]) -> f64 {
+    let d = &d[..a.len()];
+    let mut acc = [0.0f64; 4];
+    let (ac, dc) = (a.chunks_exact(4), d.chunks_exact(4));
+    let (ar, dr) = (ac.remainder(), dc.remainder());
+    for (x, y) in ac.zip(dc) {
+        for k in 0..4 {
+            let v = x[k] * y[k];
+            acc[k] = M::madd(v, v, acc[k]);
+        }
+    }
+    let mut ss = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ar.iter().zip(dr) {
+        let v = x * y;
+        ss = M::madd(v, v, ss);
+    }
+    ss
+}
+
+dispatch! {
     /// The dot products of four rows with x (each row at least as long as x), sharing the
     /// loads of x: two lanes per row in the plain copy, four in the fused one.
     fn dot4 / dot4_fused(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] = dot4_in;
@@ -62,7 +89,9 @@ fn dot4_in<M: Arith>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
 #[inline(always)]
 fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
     let len = x.len();
-    let [r0, r1, r2, r3] = r.map(|v| &v[..len]);
+    // No array `map` here or below: in the AVX2+FMA copies it stayed an outlined call of
+    // baseline code (6 % of the n 24 cold solve).
+    let (r0, r1, r2, r3) = (&r[0][..len], &r[1][..len], &r[2][..len], &r[3][..len]);
     let mut s = [[0.0f64; L]; 4];
     let chunks = r0
         .chunks_exact(L)
@@ -79,13 +108,14 @@ fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
         }
     }
     let h = L / 2;
-    let mut out = s.map(|v| {
+    let mut out = [0.0f64; 4];
+    for (o, v) in out.iter_mut().zip(&s) {
         let mut t = v[0] + v[h];
         for i in 1..h {
             t += v[i] + v[i + h];
         }
-        t
-    });
+        *o = t;
+    }
     for k in len - len % L..len {
         let xk = x[k];
         out[0] = M::madd(r0[k], xk, out[0]);
@@ -130,8 +160,14 @@ fn row_values_in<M: Arith>(
         let g = |k: usize| group[k.min(group.len() - 1)];
         let rows = [row(g(0)), row(g(1)), row(g(2)), row(g(3))];
         let v = quad_values_in::<M>(rows, x);
-        let take = o.len().min(group.len());
-        o[..take].copy_from_slice(&v[..take]);
+        // Copies of fixed lengths: one of a run-time length (1..4), even as a loop, became a
+        // call of memcpy (3 % of the n 24 cold solve).
+        match o.len().min(group.len()) {
+            4 => o[..4].copy_from_slice(&v),
+            3 => o[..3].copy_from_slice(&v[..3]),
+            2 => o[..2].copy_from_slice(&v[..2]),
+            _ => o[0] = v[0],
+        }
     }
 }
 
@@ -328,6 +364,25 @@ mod tests {
                 lower_row_norm(&Li, n, &a, &mut tmp)
             };
             assert!((got - want).abs() <= 1e-12 * want, "{got} {want}");
+        }
+    }
+
+    /// Both copies of the scaled square against the plain sum, at lengths with every
+    /// remainder of four (the scaling longer than the row).
+    #[test]
+    fn scaled_square_matches_plain_sum() {
+        for len in 0..14 {
+            let a = data(3, len);
+            let d = data(5, len + 3);
+            let want: f64 = (0..len).map(|k| (a[k] * d[k]) * (a[k] * d[k])).sum();
+            let plain = scaled_square_in::<Plain>(&a, &d);
+            let got = scaled_square(&a, &d);
+            for v in [plain, got] {
+                assert!(
+                    (v - want).abs() <= 1e-14 * want.max(1.0),
+                    "{len}: {v} {want}"
+                );
+            }
         }
     }
 
