@@ -89,9 +89,7 @@ fn dot4_in<M: Arith>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
 #[inline(always)]
 fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
     let len = x.len();
-    // No array `map` here or below: in the AVX2+FMA copies it stayed an outlined call of
-    // baseline code (6 % of the n 24 cold solve).
-    let (r0, r1, r2, r3) = (&r[0][..len], &r[1][..len], &r[2][..len], &r[3][..len]);
+    let [r0, r1, r2, r3] = r.map(|v| &v[..len]);
     let mut s = [[0.0f64; L]; 4];
     let chunks = r0
         .chunks_exact(L)
@@ -108,14 +106,13 @@ fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
         }
     }
     let h = L / 2;
-    let mut out = [0.0f64; 4];
-    for (o, v) in out.iter_mut().zip(&s) {
+    let mut out = s.map(|v| {
         let mut t = v[0] + v[h];
         for i in 1..h {
             t += v[i] + v[i + h];
         }
-        *o = t;
-    }
+        t
+    });
     for k in len - len % L..len {
         let xk = x[k];
         out[0] = M::madd(r0[k], xk, out[0]);
