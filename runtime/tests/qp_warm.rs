@@ -283,24 +283,7 @@ fn large_warm_sets_are_built_blocked_and_match_cold() {
                 solver.set_working_set(&warm);
                 let st = solver.solve_warm();
                 assert!(solver.warm_blocked(), "{label}");
-                let mut cold = kernel(&p, Settings::default());
-                assert_eq!(st, cold.solve(), "{label}");
-                assert_eq!(st, Status::Solved, "{label}");
-                for (a, b) in solver.x().iter().zip(cold.x()) {
-                    assert!(
-                        (a - b).abs() <= 1e-8 * (1.0 + b.abs()),
-                        "{label}: {a} vs {b}"
-                    );
-                }
-                let kkt = kkt_residual(&p, solver.x(), solver.row_duals(), solver.bound_duals());
-                assert!(kkt < 1e-9, "{label}: KKT {kkt:e}");
-                let (rst, _, objr) = clarabel(&p);
-                assert_eq!(rst, RefStatus::Solved, "{label}");
-                let obj = solver.objective();
-                assert!(
-                    (obj - objr).abs() <= 1e-8 * (1.0 + objr.abs()),
-                    "{label}: objective {obj} vs clarabel {objr}"
-                );
+                check_against_cold(&p, &solver, st, &label);
                 warm = solver.working_set().collect();
                 ticks += 1;
             }
