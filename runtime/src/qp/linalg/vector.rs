@@ -3,9 +3,10 @@
 //! the row values of pricing (a list of rows per call), d = J'n, combinations of rows of J, the back substitution with
 //! R, the Householder update of J (an add), the Givens rotation of two rows (a drop) and the
 //! working set's KKT solve. Save the back substitution (two columns per pass, reciprocals of
-//! the diagonal), the plain copies do the same operations in the same order as the baseline
-//! kernels they replaced ([`super::dot`], [`super::axpy`]): bit for bit the same results
-//! without AVX2+FMA.
+//! the diagonal) and d = J'n by the nonzero blocks of a sparse row, the plain copies do the
+//! same operations in the same order as the baseline kernels they replaced ([`super::dot`],
+//! [`super::axpy`]): bit for bit the same results without AVX2+FMA. Zero blocks of four of a
+//! row are skipped in the H^-1 length, which changes no bit.
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 use super::Fused;
@@ -28,6 +29,9 @@ fn lower_row_norm_in<M: Arith>(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -
     for b in 0..quads {
         let k = 4 * b;
         let c = [a[k], a[k + 1], a[k + 2], a[k + 3]];
+        if c == [0.0; 4] {
+            continue;
+        }
         let len = n - k;
         let col = |t: usize| &Li[(k + t) * n + k..(k + t) * n + k + len];
         let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
@@ -37,6 +41,9 @@ fn lower_row_norm_in<M: Arith>(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -
         }
     }
     for (k, &ak) in a.iter().enumerate().skip(4 * quads) {
+        if ak == 0.0 {
+            continue;
+        }
         M::axpy(ak, &Li[k * n + k..(k + 1) * n], &mut y[k..]);
     }
     M::dot(y, y)
@@ -174,9 +181,48 @@ dispatch! {
     fn rows_times / rows_times_fused(mat: &[f64], ld: usize, a: &[f64], d: &mut [f64]) = rows_times_in;
 }
 
+/// Nonzero blocks of four a row may have for [`rows_times`] to take them one by one.
+const SPARSE_QUADS: usize = 64;
+
 #[inline(always)]
 fn rows_times_in<M: Arith>(mat: &[f64], ld: usize, a: &[f64], d: &mut [f64]) {
     let len = a.len();
+    // A row with at most half of its blocks of four nonzero (the explicit slack columns of an
+    // exchange file, rows of a sparse model) reads only those blocks of each row of mat.
+    let quads = len / 4;
+    let mut nz = [0usize; SPARSE_QUADS];
+    let mut nnz = 0;
+    for (b, c) in a.chunks_exact(4).enumerate() {
+        if c != [0.0; 4] {
+            if nnz == SPARSE_QUADS {
+                nnz = quads;
+                break;
+            }
+            nz[nnz] = 4 * b;
+            nnz += 1;
+        }
+    }
+    if 2 * nnz <= quads {
+        // Four rows of mat at a time: four independent sums.
+        let tail = 4 * quads;
+        let quad = |r: &[f64], k: usize| [r[k], r[k + 1], r[k + 2], r[k + 3]];
+        for (b, o) in d.chunks_mut(4).enumerate() {
+            let j = 4 * b;
+            let r = |t: usize| &mat[(j + t.min(o.len() - 1)) * ld..][..len];
+            let rows = [r(0), r(1), r(2), r(3)];
+            let mut s = [0.0f64; 4];
+            for &k in &nz[..nnz] {
+                let c = quad(a, k);
+                for (st, row) in s.iter_mut().zip(rows) {
+                    *st = M::add4(*st, c, quad(row, k));
+                }
+            }
+            for (ot, (st, row)) in o.iter_mut().zip(s.iter().zip(rows)) {
+                *ot = st + M::dot(&row[tail..], &a[tail..]);
+            }
+        }
+        return;
+    }
     let row = |j: usize| &mat[j * ld..j * ld + len];
     let quads = d.len() / 4;
     for b in 0..quads {
@@ -489,6 +535,73 @@ mod tests {
                         assert_sum(o, want, abs, rows, &what);
                     }
                 }
+            }
+        }
+    }
+
+    /// Rows with zero blocks of four (a few nonzero blocks, the first, the last or none, a
+    /// nonzero tail, more nonzero blocks than the sparse path takes): rows_times and the row
+    /// norm skip only zeros.
+    #[test]
+    fn sparse_rows_match_plain_sums() {
+        let (ld, rows) = (613, 9);
+        let mat = data(8, ld * rows);
+        let dense = data(9, ld);
+        let keeps: [(usize, fn(usize) -> bool); 6] = [
+            (13, |b| b == 1),
+            (18, |b| b == 0 || b == 3),
+            (31, |b| b % 3 == 2),
+            (40, |_| false),
+            (603, |b| b % 2 == 1),
+            (613, |b| b == 150),
+        ];
+        for (len, keep) in keeps {
+            // Entries of the kept blocks and of the tail beyond the last whole block, some
+            // zeros among them (blocks whose first entry is zero).
+            let a: std::vec::Vec<f64> = (0..len)
+                .map(|k| {
+                    let kept = (keep(k / 4) || k >= len / 4 * 4) && k % 7 != 0;
+                    if kept { dense[k] } else { 0.0 }
+                })
+                .collect();
+            for plain in [true, false] {
+                let what = std::format!("{plain} {len}");
+                let mut d = std::vec![7.0; rows];
+                if plain {
+                    rows_times_in::<Plain>(&mat, ld, &a, &mut d);
+                } else {
+                    rows_times(&mat, ld, &a, &mut d);
+                }
+                for (j, &dj) in d.iter().enumerate() {
+                    let want: f64 = (0..len).map(|k| mat[j * ld + k] * a[k]).sum();
+                    let abs: f64 = (0..len).map(|k| (mat[j * ld + k] * a[k]).abs()).sum();
+                    assert_sum(dj, want, abs, len, &what);
+                }
+            }
+            // The row norm with a lower triangle (rows of Li from their diagonal on).
+            let n = len.min(40) + 3;
+            let b = &a[..len.min(n)];
+            let Li: std::vec::Vec<f64> = (0..n * n)
+                .map(|i| if i % n >= i / n { mat[i] } else { 0.0 })
+                .collect();
+            let mut y = std::vec![0.0; n];
+            for (k, &ak) in b.iter().enumerate() {
+                for (j, yj) in y.iter_mut().enumerate() {
+                    *yj += ak * Li[k * n + j];
+                }
+            }
+            let want: f64 = y.iter().map(|v| v * v).sum();
+            for plain in [true, false] {
+                let mut tmp = std::vec![1.0; n];
+                let got = if plain {
+                    lower_row_norm_in::<Plain>(&Li, n, b, &mut tmp)
+                } else {
+                    lower_row_norm(&Li, n, b, &mut tmp)
+                };
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.max(1e-300),
+                    "{plain} {len}: {got} {want}"
+                );
             }
         }
     }
