@@ -237,7 +237,8 @@ fn rows_times_in<M: Arith>(mat: &[f64], ld: usize, a: &[f64], d: &mut [f64]) {
 
 dispatch! {
     /// out = sum_j coef[j] mat_row(first + j)[..out.len()] for the rows of a row-major matrix
-    /// with row stride ld (four rows per pass over out).
+    /// with row stride ld (four rows per pass over out; four zero coefficients skip their rows:
+    /// a sparse normal leaves d = J'n zero on the rows of J it does not touch).
     fn combine_rows / combine_rows_fused(mat: &[f64], ld: usize, first: usize, coef: &[f64], out: &mut [f64]) = combine_rows_in;
 }
 
@@ -250,6 +251,9 @@ fn combine_rows_in<M: Arith>(mat: &[f64], ld: usize, first: usize, coef: &[f64],
     for b in 0..quads {
         let j = 4 * b;
         let c = [coef[j], coef[j + 1], coef[j + 2], coef[j + 3]];
+        if c == [0.0; 4] {
+            continue;
+        }
         let rows = out
             .iter_mut()
             .zip(row(j))
@@ -540,8 +544,8 @@ mod tests {
     }
 
     /// Rows with zero blocks of four (a few nonzero blocks, the first, the last or none, a
-    /// nonzero tail, more nonzero blocks than the sparse path takes): rows_times and the row
-    /// norm skip only zeros.
+    /// nonzero tail, more nonzero blocks than the sparse path takes), coefficients with a zero
+    /// block: rows_times, combine_rows and the row norm skip only zeros.
     #[test]
     fn sparse_rows_match_plain_sums() {
         let (ld, rows) = (613, 9);
@@ -576,6 +580,25 @@ mod tests {
                     let want: f64 = (0..len).map(|k| mat[j * ld + k] * a[k]).sum();
                     let abs: f64 = (0..len).map(|k| (mat[j * ld + k] * a[k]).abs()).sum();
                     assert_sum(dj, want, abs, len, &what);
+                }
+            }
+            // A combination of the rows with a zero block of coefficients and one whose first
+            // and last coefficients are zero.
+            let mut coef = data(10, rows);
+            coef[..5].fill(0.0);
+            coef[7] = 0.0;
+            for plain in [true, false] {
+                let mut out = std::vec![7.0; len];
+                if plain {
+                    combine_rows_in::<Plain>(&mat, ld, 0, &coef, &mut out);
+                } else {
+                    combine_rows(&mat, ld, 0, &coef, &mut out);
+                }
+                for (t, &o) in out.iter().enumerate() {
+                    let term = |j: usize| coef[j] * mat[j * ld + t];
+                    let want: f64 = (0..rows).map(term).sum();
+                    let abs: f64 = (0..rows).map(|j| term(j).abs()).sum();
+                    assert_sum(o, want, abs, rows, &std::format!("{plain} {len} {t}"));
                 }
             }
             // The row norm with a lower triangle (rows of Li from their diagonal on).
