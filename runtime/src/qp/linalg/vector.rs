@@ -551,7 +551,8 @@ mod tests {
         let (ld, rows) = (613, 9);
         let mat = data(8, ld * rows);
         let dense = data(9, ld);
-        let keeps: [(usize, fn(usize) -> bool); 6] = [
+        type Keep = fn(usize) -> bool;
+        let keeps: [(usize, Keep); 6] = [
             (13, |b| b == 1),
             (18, |b| b == 0 || b == 3),
             (31, |b| b % 3 == 2),
