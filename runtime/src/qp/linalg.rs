@@ -310,11 +310,38 @@ fn update_tile<M: Arith, const R: usize, const C: usize>(
 #[inline(always)]
 fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n: usize, k: usize) {
     // U[k + r][j] = H[j][k + r] for j >= k + r (block by block: the rows written stay in the
-    // cache for the tiles).
-    for (j, hrow) in H[k * n..n * n].chunks_exact(n).enumerate() {
-        for (r, &v) in hrow[k..k + R].iter().enumerate().take(j + 1) {
-            U[(k + r) * n + k + j] = v;
+    // cache for the tiles): the diagonal block's triangle, then four rows of H at a time
+    // into four contiguous entries of each row of U (a 4 x R transpose in registers; one
+    // store per entry with its bounds checks cost a sixth of the factorization at n = 60).
+    for j in 0..R {
+        for r in 0..=j {
+            U[(k + r) * n + k + j] = H[(k + j) * n + k + r];
         }
+    }
+    let block = |j: usize| -> [f64; R] {
+        match H[j * n + k..].first_chunk::<R>() {
+            Some(h) => *h,
+            None => [0.0; R],
+        }
+    };
+    let (_, urows) = U.split_at_mut(k * n);
+    let urows = &mut urows[..R * n];
+    let mut j = k + R;
+    while j + 4 <= n {
+        let h = [block(j), block(j + 1), block(j + 2), block(j + 3)];
+        for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
+            if let Some(dst) = urow[j..].first_chunk_mut::<4>() {
+                *dst = [h[0][r], h[1][r], h[2][r], h[3][r]];
+            }
+        }
+        j += 4;
+    }
+    while j < n {
+        let h = block(j);
+        for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
+            urow[j] = h[r];
+        }
+        j += 1;
     }
     for r in 0..R {
         U[(k + r) * n + k + r] += shift;
@@ -371,7 +398,15 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
                     Factor::Singular
                 };
             }
-            let inv = 1.0 / M::sqrt(s);
+            // sqrt(s) / s: the square root and the division run side by side, not one
+            // after the other (both are long, and every later pivot waits on this one); a
+            // subnormal s (1/s = inf) takes the serial form.
+            let inv = M::sqrt(s) * (1.0 / s);
+            let inv = if inv.is_finite() {
+                inv
+            } else {
+                1.0 / M::sqrt(s)
+            };
             rowp[p] = inv;
             for v in &mut rowp[p + 1..n] {
                 *v *= inv;
