@@ -628,7 +628,33 @@ fn forward_solve_in<M: Arith>(U: &[f64], n: usize, y: &mut [f64]) {
 /// The body of [`back_solve`].
 #[inline(always)]
 fn back_solve_in<M: Arith>(U: &[f64], n: usize, y: &mut [f64]) {
-    for j in (0..n).rev() {
+    // Four rows at a time from the bottom: their products with the solved tail y[j..] are
+    // independent ([`vector::dot4_lanes`], sixteen sums), then the 4 x 4 triangle. One dot
+    // product per row waits on the latency of the one below it (the solve was bound by
+    // that chain at n = 60).
+    let mut j = n;
+    while j >= 4 {
+        let j0 = j - 4;
+        let row = |r: usize| &U[(j0 + r) * n..(j0 + r + 1) * n];
+        let (u0, u1, u2, u3) = (row(0), row(1), row(2), row(3));
+        let s = if M::WIDE {
+            vector::dot4_lanes::<M, 4>([&u0[j..], &u1[j..], &u2[j..], &u3[j..]], &y[j..n])
+        } else {
+            vector::dot4_lanes::<M, 2>([&u0[j..], &u1[j..], &u2[j..], &u3[j..]], &y[j..n])
+        };
+        let y3 = (y[j0 + 3] - s[3]) * u3[j0 + 3];
+        let y2 = (y[j0 + 2] - M::madd(u2[j0 + 3], y3, s[2])) * u2[j0 + 2];
+        let y1 = (y[j0 + 1] - M::madd(u1[j0 + 2], y2, M::madd(u1[j0 + 3], y3, s[1]))) * u1[j0 + 1];
+        let t0 = M::madd(
+            u0[j0 + 1],
+            y1,
+            M::madd(u0[j0 + 2], y2, M::madd(u0[j0 + 3], y3, s[0])),
+        );
+        let y0 = (y[j0] - t0) * u0[j0];
+        y[j0..j].copy_from_slice(&[y0, y1, y2, y3]);
+        j = j0;
+    }
+    for j in (0..j).rev() {
         let row = &U[j * n..(j + 1) * n];
         y[j] = (y[j] - M::dot(&row[j + 1..n], &y[j + 1..n])) * row[j];
     }
@@ -1148,6 +1174,33 @@ mod tests {
                 factor_with(plain, &H, 0.0, 9, &mut [0.0; 81]),
                 Factor::NotConvex
             );
+        }
+    }
+
+    /// A subnormal pivot (1/s overflows, so sqrt(s) * (1/s) does too) still gives the
+    /// reciprocal root 1/sqrt(s) on U's diagonal and a factor that solves H x = b.
+    #[test]
+    fn subnormal_pivots_give_finite_reciprocal_roots() {
+        let n = 6;
+        let mut H = std::vec![0.0; n * n];
+        for i in 0..n {
+            H[i * n + i] = if i % 2 == 0 { 1e-310 } else { 4.0 };
+        }
+        for plain in KERNELS {
+            let mut U = std::vec![0.0; n * n];
+            assert_eq!(
+                factor_with(plain, &H, 0.0, n, &mut U),
+                Factor::Ok,
+                "{plain}"
+            );
+            for i in 0..n {
+                let want = 1.0 / libm::sqrt(H[i * n + i]);
+                let got = U[i * n + i];
+                assert!(
+                    got.is_finite() && (got / want - 1.0).abs() < 1e-15,
+                    "{plain} {i}"
+                );
+            }
         }
     }
 }

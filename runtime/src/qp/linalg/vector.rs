@@ -87,7 +87,7 @@ fn dot4_in<M: Arith>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
 /// [`dot4`] with L (even) accumulators per row, summed as (s0 + s_h) + (s1 + s_h+1) + ..
 /// (h = L/2), the tail after them.
 #[inline(always)]
-fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
+pub(super) fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
     let len = x.len();
     let [r0, r1, r2, r3] = r.map(|v| &v[..len]);
     let mut s = [[0.0f64; L]; 4];
