@@ -615,7 +615,39 @@ pub mod bench {
 #[inline(always)]
 fn forward_solve_in<M: Arith>(U: &[f64], n: usize, y: &mut [f64]) {
     let first = y[..n].iter().position(|v| *v != 0.0).unwrap_or(n);
-    for j in first..n {
+    // Four pivots at a time (the 4 x 4 triangle), then one pass over the rest of y for the
+    // four (each entry loaded and stored once, not four times); every entry sees the same
+    // operations in the same order as with one pivot at a time.
+    let mut j = first;
+    while j + 4 <= n {
+        let row = |r: usize| &U[(j + r) * n..(j + r + 1) * n];
+        let (u0, u1, u2, u3) = (row(0), row(1), row(2), row(3));
+        let p0 = y[j] * u0[j];
+        let p1 = M::madd(-p0, u0[j + 1], y[j + 1]) * u1[j + 1];
+        let p2 = M::madd(-p1, u1[j + 2], M::madd(-p0, u0[j + 2], y[j + 2])) * u2[j + 2];
+        let p3 = M::madd(
+            -p2,
+            u2[j + 3],
+            M::madd(-p1, u1[j + 3], M::madd(-p0, u0[j + 3], y[j + 3])),
+        ) * u3[j + 3];
+        y[j..j + 4].copy_from_slice(&[p0, p1, p2, p3]);
+        let lo = j + 4;
+        let rest = y[lo..n]
+            .iter_mut()
+            .zip(&u0[lo..])
+            .zip(&u1[lo..])
+            .zip(&u2[lo..])
+            .zip(&u3[lo..]);
+        for ((((v, &a), &b), &c), &d) in rest {
+            *v = M::madd(
+                -p3,
+                d,
+                M::madd(-p2, c, M::madd(-p1, b, M::madd(-p0, a, *v))),
+            );
+        }
+        j = lo;
+    }
+    for j in j..n {
         let row = &U[j * n..(j + 1) * n];
         let yj = y[j] * row[j];
         y[j] = yj;
