@@ -40,8 +40,9 @@ pub(crate) fn two_rows(mat: &mut [f64], n: usize, j: usize) -> (&mut [f64], &mut
 /// instantiated inside `#[target_feature(enable = "avx2,fma")]` copies of the kernels, which
 /// [`dispatch!`] selects when the CPU has both (results differ by rounding only).
 trait Arith {
-    /// The register tiles of [`cholesky`] and [`invert_factor`] are eight columns wide
-    /// (else four: two-lane vectors have half the registers' worth of accumulators).
+    /// The register tiles of [`cholesky`] are twelve and eight columns wide, those of
+    /// [`invert_factor`] eight (else four: two-lane vectors have half the registers' worth of
+    /// accumulators).
     const WIDE: bool;
     /// a b + c (fused in [`Fused`]).
     fn madd(a: f64, b: f64, c: f64) -> f64;
@@ -306,7 +307,7 @@ fn update_tile<M: Arith, const R: usize, const C: usize>(
 
 /// Rows k..k+R of U (R = the block's rows), columns k..n: the lower triangle of H
 /// transposed (plus the shift on the diagonal), minus the updates of rows ..k: the diagonal
-/// block's upper triangle, then tiles of C = 8 (4) columns, then single columns.
+/// block's upper triangle, then tiles of C = 12 and 8 (4) columns, then single columns.
 #[inline(always)]
 fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n: usize, k: usize) {
     // U[k + r][j] = H[j][k + r] for j >= k + r (block by block: the rows written stay in the
@@ -352,6 +353,10 @@ fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n
     update_tile::<M, R, R>(U, n, k, k, true);
     let mut j = k + R;
     if M::WIDE {
+        while j + 12 <= n {
+            update_tile::<M, R, 12>(U, n, k, j, false);
+            j += 12;
+        }
         while j + 8 <= n {
             update_tile::<M, R, 8>(U, n, k, j, false);
             j += 8;
