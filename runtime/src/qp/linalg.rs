@@ -40,8 +40,9 @@ pub(crate) fn two_rows(mat: &mut [f64], n: usize, j: usize) -> (&mut [f64], &mut
 /// instantiated inside `#[target_feature(enable = "avx2,fma")]` copies of the kernels, which
 /// [`dispatch!`] selects when the CPU has both (results differ by rounding only).
 trait Arith {
-    /// The register tiles of [`cholesky`] and [`invert_factor`] are eight columns wide
-    /// (else four: two-lane vectors have half the registers' worth of accumulators).
+    /// The register tiles of [`cholesky`] are twelve and eight columns wide, those of
+    /// [`invert_factor`] eight (else four: two-lane vectors have half the registers' worth of
+    /// accumulators).
     const WIDE: bool;
     /// a b + c (fused in [`Fused`]).
     fn madd(a: f64, b: f64, c: f64) -> f64;
@@ -306,15 +307,42 @@ fn update_tile<M: Arith, const R: usize, const C: usize>(
 
 /// Rows k..k+R of U (R = the block's rows), columns k..n: the lower triangle of H
 /// transposed (plus the shift on the diagonal), minus the updates of rows ..k: the diagonal
-/// block's upper triangle, then tiles of C = 8 (4) columns, then single columns.
+/// block's upper triangle, then tiles of C = 12 and 8 (4) columns, then single columns.
 #[inline(always)]
 fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n: usize, k: usize) {
     // U[k + r][j] = H[j][k + r] for j >= k + r (block by block: the rows written stay in the
-    // cache for the tiles).
-    for (j, hrow) in H[k * n..n * n].chunks_exact(n).enumerate() {
-        for (r, &v) in hrow[k..k + R].iter().enumerate().take(j + 1) {
-            U[(k + r) * n + k + j] = v;
+    // cache for the tiles): the diagonal block's triangle, then four rows of H at a time
+    // into four contiguous entries of each row of U (a 4 x R transpose in registers; one
+    // store per entry with its bounds checks cost a sixth of the factorization at n = 60).
+    for j in 0..R {
+        for r in 0..=j {
+            U[(k + r) * n + k + j] = H[(k + j) * n + k + r];
         }
+    }
+    let block = |j: usize| -> [f64; R] {
+        match H[j * n + k..].first_chunk::<R>() {
+            Some(h) => *h,
+            None => [0.0; R],
+        }
+    };
+    let (_, urows) = U.split_at_mut(k * n);
+    let urows = &mut urows[..R * n];
+    let mut j = k + R;
+    while j + 4 <= n {
+        let h = [block(j), block(j + 1), block(j + 2), block(j + 3)];
+        for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
+            if let Some(dst) = urow[j..].first_chunk_mut::<4>() {
+                *dst = [h[0][r], h[1][r], h[2][r], h[3][r]];
+            }
+        }
+        j += 4;
+    }
+    while j < n {
+        let h = block(j);
+        for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
+            urow[j] = h[r];
+        }
+        j += 1;
     }
     for r in 0..R {
         U[(k + r) * n + k + r] += shift;
@@ -325,6 +353,10 @@ fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n
     update_tile::<M, R, R>(U, n, k, k, true);
     let mut j = k + R;
     if M::WIDE {
+        while j + 12 <= n {
+            update_tile::<M, R, 12>(U, n, k, j, false);
+            j += 12;
+        }
         while j + 8 <= n {
             update_tile::<M, R, 8>(U, n, k, j, false);
             j += 8;
@@ -371,7 +403,15 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
                     Factor::Singular
                 };
             }
-            let inv = 1.0 / M::sqrt(s);
+            // sqrt(s) / s: the square root and the division run side by side, not one
+            // after the other (both are long, and every later pivot waits on this one); a
+            // subnormal s (1/s = inf) takes the serial form.
+            let inv = M::sqrt(s) * (1.0 / s);
+            let inv = if inv.is_finite() {
+                inv
+            } else {
+                1.0 / M::sqrt(s)
+            };
             rowp[p] = inv;
             for v in &mut rowp[p + 1..n] {
                 *v *= inv;
@@ -580,7 +620,39 @@ pub mod bench {
 #[inline(always)]
 fn forward_solve_in<M: Arith>(U: &[f64], n: usize, y: &mut [f64]) {
     let first = y[..n].iter().position(|v| *v != 0.0).unwrap_or(n);
-    for j in first..n {
+    // Four pivots at a time (the 4 x 4 triangle), then one pass over the rest of y for the
+    // four (each entry loaded and stored once, not four times); every entry sees the same
+    // operations in the same order as with one pivot at a time.
+    let mut j = first;
+    while j + 4 <= n {
+        let row = |r: usize| &U[(j + r) * n..(j + r + 1) * n];
+        let (u0, u1, u2, u3) = (row(0), row(1), row(2), row(3));
+        let p0 = y[j] * u0[j];
+        let p1 = M::madd(-p0, u0[j + 1], y[j + 1]) * u1[j + 1];
+        let p2 = M::madd(-p1, u1[j + 2], M::madd(-p0, u0[j + 2], y[j + 2])) * u2[j + 2];
+        let p3 = M::madd(
+            -p2,
+            u2[j + 3],
+            M::madd(-p1, u1[j + 3], M::madd(-p0, u0[j + 3], y[j + 3])),
+        ) * u3[j + 3];
+        y[j..j + 4].copy_from_slice(&[p0, p1, p2, p3]);
+        let lo = j + 4;
+        let rest = y[lo..n]
+            .iter_mut()
+            .zip(&u0[lo..])
+            .zip(&u1[lo..])
+            .zip(&u2[lo..])
+            .zip(&u3[lo..]);
+        for ((((v, &a), &b), &c), &d) in rest {
+            *v = M::madd(
+                -p3,
+                d,
+                M::madd(-p2, c, M::madd(-p1, b, M::madd(-p0, a, *v))),
+            );
+        }
+        j = lo;
+    }
+    for j in j..n {
         let row = &U[j * n..(j + 1) * n];
         let yj = y[j] * row[j];
         y[j] = yj;
@@ -593,7 +665,33 @@ fn forward_solve_in<M: Arith>(U: &[f64], n: usize, y: &mut [f64]) {
 /// The body of [`back_solve`].
 #[inline(always)]
 fn back_solve_in<M: Arith>(U: &[f64], n: usize, y: &mut [f64]) {
-    for j in (0..n).rev() {
+    // Four rows at a time from the bottom: their products with the solved tail y[j..] are
+    // independent ([`vector::dot4_lanes`], sixteen sums), then the 4 x 4 triangle. One dot
+    // product per row waits on the latency of the one below it (the solve was bound by
+    // that chain at n = 60).
+    let mut j = n;
+    while j >= 4 {
+        let j0 = j - 4;
+        let row = |r: usize| &U[(j0 + r) * n..(j0 + r + 1) * n];
+        let (u0, u1, u2, u3) = (row(0), row(1), row(2), row(3));
+        let s = if M::WIDE {
+            vector::dot4_lanes::<M, 4>([&u0[j..], &u1[j..], &u2[j..], &u3[j..]], &y[j..n])
+        } else {
+            vector::dot4_lanes::<M, 2>([&u0[j..], &u1[j..], &u2[j..], &u3[j..]], &y[j..n])
+        };
+        let y3 = (y[j0 + 3] - s[3]) * u3[j0 + 3];
+        let y2 = (y[j0 + 2] - M::madd(u2[j0 + 3], y3, s[2])) * u2[j0 + 2];
+        let y1 = (y[j0 + 1] - M::madd(u1[j0 + 2], y2, M::madd(u1[j0 + 3], y3, s[1]))) * u1[j0 + 1];
+        let t0 = M::madd(
+            u0[j0 + 1],
+            y1,
+            M::madd(u0[j0 + 2], y2, M::madd(u0[j0 + 3], y3, s[0])),
+        );
+        let y0 = (y[j0] - t0) * u0[j0];
+        y[j0..j].copy_from_slice(&[y0, y1, y2, y3]);
+        j = j0;
+    }
+    for j in (0..j).rev() {
         let row = &U[j * n..(j + 1) * n];
         y[j] = (y[j] - M::dot(&row[j + 1..n], &y[j + 1..n])) * row[j];
     }
@@ -1113,6 +1211,33 @@ mod tests {
                 factor_with(plain, &H, 0.0, 9, &mut [0.0; 81]),
                 Factor::NotConvex
             );
+        }
+    }
+
+    /// A subnormal pivot (1/s overflows, so sqrt(s) * (1/s) does too) still gives the
+    /// reciprocal root 1/sqrt(s) on U's diagonal and a factor that solves H x = b.
+    #[test]
+    fn subnormal_pivots_give_finite_reciprocal_roots() {
+        let n = 6;
+        let mut H = std::vec![0.0; n * n];
+        for i in 0..n {
+            H[i * n + i] = if i % 2 == 0 { 1e-310 } else { 4.0 };
+        }
+        for plain in KERNELS {
+            let mut U = std::vec![0.0; n * n];
+            assert_eq!(
+                factor_with(plain, &H, 0.0, n, &mut U),
+                Factor::Ok,
+                "{plain}"
+            );
+            for i in 0..n {
+                let want = 1.0 / libm::sqrt(H[i * n + i]);
+                let got = U[i * n + i];
+                assert!(
+                    got.is_finite() && (got / want - 1.0).abs() < 1e-15,
+                    "{plain} {i}"
+                );
+            }
         }
     }
 }
