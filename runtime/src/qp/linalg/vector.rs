@@ -502,6 +502,23 @@ mod tests {
         }
     }
 
+    /// d = J'a by [`rows_times`] (or its plain copy) for the first `rows` rows of `mat`,
+    /// against plain sums.
+    fn check_rows_times(plain: bool, mat: &[f64], ld: usize, a: &[f64], rows: usize, what: &str) {
+        let len = a.len();
+        let mut d = std::vec![7.0; rows];
+        if plain {
+            rows_times_in::<Plain>(mat, ld, a, &mut d);
+        } else {
+            rows_times(mat, ld, a, &mut d);
+        }
+        for (j, &dj) in d.iter().enumerate() {
+            let want: f64 = (0..len).map(|k| mat[j * ld + k] * a[k]).sum();
+            let abs: f64 = (0..len).map(|k| (mat[j * ld + k] * a[k]).abs()).sum();
+            assert_sum(dj, want, abs, len, what);
+        }
+    }
+
     #[test]
     fn rows_times_and_combine_rows_match_plain_sums() {
         let ld = 37;
@@ -511,17 +528,7 @@ mod tests {
             for rows in [1, 3, 4, 5, 8, 11] {
                 for plain in [true, false] {
                     let what = std::format!("{plain} {len} {rows}");
-                    let mut d = std::vec![7.0; rows];
-                    if plain {
-                        rows_times_in::<Plain>(&mat, ld, &a, &mut d);
-                    } else {
-                        rows_times(&mat, ld, &a, &mut d);
-                    }
-                    for (j, &dj) in d.iter().enumerate() {
-                        let want: f64 = (0..len).map(|k| mat[j * ld + k] * a[k]).sum();
-                        let abs: f64 = (0..len).map(|k| (mat[j * ld + k] * a[k]).abs()).sum();
-                        assert_sum(dj, want, abs, len, &what);
-                    }
+                    check_rows_times(plain, &mat, ld, &a, rows, &what);
                     // out = sum_j coef_j row(first + j), a zero coefficient in the tail.
                     let first = 1;
                     let mut coef = data(5, rows);
@@ -570,18 +577,7 @@ mod tests {
                 })
                 .collect();
             for plain in [true, false] {
-                let what = std::format!("{plain} {len}");
-                let mut d = std::vec![7.0; rows];
-                if plain {
-                    rows_times_in::<Plain>(&mat, ld, &a, &mut d);
-                } else {
-                    rows_times(&mat, ld, &a, &mut d);
-                }
-                for (j, &dj) in d.iter().enumerate() {
-                    let want: f64 = (0..len).map(|k| mat[j * ld + k] * a[k]).sum();
-                    let abs: f64 = (0..len).map(|k| (mat[j * ld + k] * a[k]).abs()).sum();
-                    assert_sum(dj, want, abs, len, &what);
-                }
+                check_rows_times(plain, &mat, ld, &a, rows, &std::format!("{plain} {len}"));
             }
             // A combination of the rows with a zero block of coefficients and one whose first
             // and last coefficients are zero.
