@@ -396,6 +396,12 @@ mod tests {
             })
             .collect();
         let a: std::vec::Vec<f64> = (0..9).map(|i| ((i * 3) % 4) as f64 - 1.5).collect();
+        check_row_norm(&Li, n, &a, "dense");
+    }
+
+    /// |a' L^-1|^2 by [`lower_row_norm`] and its plain copy against the plain sum, L^-1 given
+    /// as the n x n lower triangle Li.
+    fn check_row_norm(Li: &[f64], n: usize, a: &[f64], what: &str) {
         let mut y = std::vec![0.0; n];
         for (k, &ak) in a.iter().enumerate() {
             for (j, yj) in y.iter_mut().enumerate() {
@@ -406,11 +412,14 @@ mod tests {
         for plain in [true, false] {
             let mut tmp = std::vec![1.0; n];
             let got = if plain {
-                lower_row_norm_in::<Plain>(&Li, n, &a, &mut tmp)
+                lower_row_norm_in::<Plain>(Li, n, a, &mut tmp)
             } else {
-                lower_row_norm(&Li, n, &a, &mut tmp)
+                lower_row_norm(Li, n, a, &mut tmp)
             };
-            assert!((got - want).abs() <= 1e-12 * want, "{got} {want}");
+            assert!(
+                (got - want).abs() <= 1e-12 * want.max(1e-300),
+                "{what} {plain}: {got} {want}"
+            );
         }
     }
 
@@ -604,25 +613,7 @@ mod tests {
             let Li: std::vec::Vec<f64> = (0..n * n)
                 .map(|i| if i % n >= i / n { mat[i] } else { 0.0 })
                 .collect();
-            let mut y = std::vec![0.0; n];
-            for (k, &ak) in b.iter().enumerate() {
-                for (j, yj) in y.iter_mut().enumerate() {
-                    *yj += ak * Li[k * n + j];
-                }
-            }
-            let want: f64 = y.iter().map(|v| v * v).sum();
-            for plain in [true, false] {
-                let mut tmp = std::vec![1.0; n];
-                let got = if plain {
-                    lower_row_norm_in::<Plain>(&Li, n, b, &mut tmp)
-                } else {
-                    lower_row_norm(&Li, n, b, &mut tmp)
-                };
-                assert!(
-                    (got - want).abs() <= 1e-12 * want.max(1e-300),
-                    "{plain} {len}: {got} {want}"
-                );
-            }
+            check_row_norm(&Li, n, b, &std::format!("{len}"));
         }
     }
 
