@@ -1188,15 +1188,12 @@ impl Kernel<'_> {
         }
         if self.deferred {
             self.deferred_solve();
-            // Negative multipliers leave without J while their rotations fit the store (x
-            // once after the last round).
-            if self.drop_round_deferred() {
+            // Negative multipliers leave without J while their rotations fit the store; x
+            // once, after the last round.
+            while self.drop_round_deferred() {
                 self.deferred_multipliers();
-                while self.drop_round_deferred() {
-                    self.deferred_multipliers();
-                }
-                self.deferred_x();
             }
+            self.deferred_x();
             let kept = self.q - self.equalities;
             if 2 * kept >= self.usable
                 && self.most_negative_multiplier(0.0).is_none()
@@ -1475,10 +1472,11 @@ impl Kernel<'_> {
             .count();
     }
 
-    /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f by the reflections
-    /// and a triangular solve with L, kept in blk[..nw] with R^-T b in blk[nw..nw + q] (the
-    /// drops rotate both, [`Self::drop_deferred`]); then the multipliers and x
-    /// ([`Self::deferred_multipliers`], [`Self::deferred_x`]).
+    /// [`Self::equality_solve`] for a deferred start up to the multipliers: J' f = Q' J0' f
+    /// by the reflections and a triangular solve with L, kept in blk[..nw] with R^-T b in
+    /// blk[nw..nw + q] (the drops rotate both, [`Self::drop_deferred`]), and the multipliers
+    /// ([`Self::deferred_multipliers`]). x ([`Self::deferred_x`], a pass as long as the one
+    /// for J'f) waits for the drop rounds.
     fn deferred_solve(&mut self) {
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         for k in 0..q {
@@ -1500,7 +1498,6 @@ impl Kernel<'_> {
             t[k] = (b[k] - dot(&col[..k], &t[..k])) / col[k];
         }
         self.deferred_multipliers();
-        self.deferred_x();
     }
 
     /// The multipliers of a deferred start, R^-1 (R^-T b + J1' f) from blk
@@ -1598,6 +1595,15 @@ impl Kernel<'_> {
 
     /// Forms J = J0 H_0 .. H_{q-1} and L^-T (in Li) of a deferred start: from here on the
     /// solve runs as from an explicit start.
+    ///
+    /// Iterating on the implicit J instead does not pay: a pass of L and the stored
+    /// reflections and rotations (d = J'n, or z = J2 d2 backward) costs 1/26 of forming J
+    /// at n 120 (101 reflections; 1/30 with the reflections four at a time, 1/75 for the
+    /// solve with L alone) and 1/17 at n 60 on the qp bench (2026-12-21), where an
+    /// iteration needs two passes and a drop a third: 57 and 35 passes for the 24 and 16
+    /// iterations after those starts. Forming only J2 and taking d1 through R
+    /// (R^-T N'H^-1 n) loses too: J2 is nw - q backward passes, each drop one more, each
+    /// iteration two solves with L, and d1 so squares the conditioning of R.
     fn materialize(&mut self) {
         if !self.deferred {
             return;
