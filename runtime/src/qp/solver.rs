@@ -503,6 +503,7 @@ impl<S: Storage> QpSolver<S> {
             full_best: f64::INFINITY,
             hlam: f64::INFINITY,
             deferred_quad: f64::NAN,
+            products: false,
         };
         let status = k.solve(q_warm);
         self.q = k.q;
@@ -602,6 +603,10 @@ struct Kernel<'a> {
     /// square of J0^-1 x from [`Kernel::deferred_solve`], with x the same solve's; NaN
     /// otherwise): [`Kernel::objective`] then needs no pass over H.
     deferred_quad: f64,
+    /// y holds a_i'x of every row (over its support, without the slack) at the current x,
+    /// from A ([`Kernel::violation_free`]): the first full pricing pass after a rejected
+    /// deferred start reads them instead of a second pass over A.
+    products: bool,
 }
 
 /// A sum of squares below 1e38 bounds every entry below 1e19 (finite in the sense of
@@ -1109,6 +1114,7 @@ impl Kernel<'_> {
         self.q = 0;
         self.nw = n;
         self.deferred_quad = f64::NAN;
+        self.products = false;
         self.w.slot.fill(NONE);
         self.w.sl.fill(0.0);
         self.w.bstate.fill(0);
@@ -1516,6 +1522,7 @@ impl Kernel<'_> {
     /// y = (R^-T b, -J2' f), by the rotations and reflections backward and a triangular solve
     /// with L'.
     fn deferred_x(&mut self) {
+        self.products = false;
         let (n, nw, ld, q, nrefl) = (self.n, self.nw, self.cap, self.q, self.nrefl.max(self.q));
         let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
         let nrot = self.nrot;
@@ -1566,7 +1573,10 @@ impl Kernel<'_> {
         // products if it gave them, else one pass over A.
         match self.rows {
             Some(rows) => rows.row_products(&self.w.x[..n], self.w.y),
-            None => row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y),
+            None => {
+                row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y);
+                self.products = true;
+            }
         }
         for i in 0..self.m {
             let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
@@ -2089,6 +2099,8 @@ impl Kernel<'_> {
         self.prepare_pricing();
         loop {
             let found = self.most_violated();
+            // Only the first pass may read violation_free's products: x moves from here.
+            self.products = false;
             if let Some((usize::MAX, _)) = found {
                 return Status::NumericalError;
             }
@@ -2316,7 +2328,13 @@ impl Kernel<'_> {
         for chunk in idx.chunks(PRICE_CHUNK) {
             // a_i'x of the chunk's rows in one kernel call (four rows per pass over x).
             let mut vals = [0.0f64; PRICE_CHUNK];
-            row_values(self.A, n, self.row_len, chunk, &self.w.x[..n], &mut vals);
+            if self.products {
+                for (v, &i) in vals.iter_mut().zip(chunk) {
+                    *v = self.w.y[i];
+                }
+            } else {
+                row_values(self.A, n, self.row_len, chunk, &self.w.x[..n], &mut vals);
+            }
             for (&i, &ax) in chunk.iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
@@ -2648,6 +2666,7 @@ impl Kernel<'_> {
     /// x and the multipliers of the working set held as equalities:
     /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f) (slacks have no linear term).
     fn equality_solve(&mut self) {
+        self.products = false;
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         let f: &[f64] = if self.prox > 0.0 || self.nfold > 0 {
             self.w.feff
@@ -2669,6 +2688,7 @@ impl Kernel<'_> {
     /// of every update): the correction solves the same system with (f, b) = (g, -c),
     /// dx = -J1 R^-T c - J2 J2' g, du = R^-1 (-R^-T c + J1' g).
     fn refine(&mut self) {
+        self.products = false;
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         let f: &[f64] = if self.nfold > 0 { self.w.feff } else { self.f };
         let H: &[f64] = if self.nfold > 0 { self.w.Hf } else { self.H };
