@@ -503,6 +503,7 @@ impl<S: Storage> QpSolver<S> {
             full_best: f64::INFINITY,
             hlam: f64::INFINITY,
             deferred_quad: f64::NAN,
+            products: false,
         };
         let status = k.solve(q_warm);
         self.q = k.q;
@@ -602,6 +603,10 @@ struct Kernel<'a> {
     /// square of J0^-1 x from [`Kernel::deferred_solve`], with x the same solve's; NaN
     /// otherwise): [`Kernel::objective`] then needs no pass over H.
     deferred_quad: f64,
+    /// y holds a_i'x of every row (over its support, without the slack) at the current x,
+    /// from A ([`Kernel::violation_free`]): the first full pricing pass after a rejected
+    /// deferred start reads them instead of a second pass over A.
+    products: bool,
 }
 
 /// A sum of squares below 1e38 bounds every entry below 1e19 (finite in the sense of
@@ -1109,6 +1114,7 @@ impl Kernel<'_> {
         self.q = 0;
         self.nw = n;
         self.deferred_quad = f64::NAN;
+        self.products = false;
         self.w.slot.fill(NONE);
         self.w.sl.fill(0.0);
         self.w.bstate.fill(0);
@@ -1188,15 +1194,12 @@ impl Kernel<'_> {
         }
         if self.deferred {
             self.deferred_solve();
-            // Negative multipliers leave without J while their rotations fit the store (x
-            // once after the last round).
-            if self.drop_round_deferred() {
+            // Negative multipliers leave without J while their rotations fit the store; x
+            // once, after the last round.
+            while self.drop_round_deferred() {
                 self.deferred_multipliers();
-                while self.drop_round_deferred() {
-                    self.deferred_multipliers();
-                }
-                self.deferred_x();
             }
+            self.deferred_x();
             let kept = self.q - self.equalities;
             if 2 * kept >= self.usable
                 && self.most_negative_multiplier(0.0).is_none()
@@ -1475,10 +1478,11 @@ impl Kernel<'_> {
             .count();
     }
 
-    /// [`Self::equality_solve`] for a deferred start: J' f = Q' J0' f by the reflections
-    /// and a triangular solve with L, kept in blk[..nw] with R^-T b in blk[nw..nw + q] (the
-    /// drops rotate both, [`Self::drop_deferred`]); then the multipliers and x
-    /// ([`Self::deferred_multipliers`], [`Self::deferred_x`]).
+    /// [`Self::equality_solve`] for a deferred start up to the multipliers: J' f = Q' J0' f
+    /// by the reflections and a triangular solve with L, kept in blk[..nw] with R^-T b in
+    /// blk[nw..nw + q] (the drops rotate both, [`Self::drop_deferred`]), and the multipliers
+    /// ([`Self::deferred_multipliers`]). x ([`Self::deferred_x`], a pass as long as the one
+    /// for J'f) waits for the drop rounds.
     fn deferred_solve(&mut self) {
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         for k in 0..q {
@@ -1500,7 +1504,6 @@ impl Kernel<'_> {
             t[k] = (b[k] - dot(&col[..k], &t[..k])) / col[k];
         }
         self.deferred_multipliers();
-        self.deferred_x();
     }
 
     /// The multipliers of a deferred start, R^-1 (R^-T b + J1' f) from blk
@@ -1519,6 +1522,7 @@ impl Kernel<'_> {
     /// y = (R^-T b, -J2' f), by the rotations and reflections backward and a triangular solve
     /// with L'.
     fn deferred_x(&mut self) {
+        self.products = false;
         let (n, nw, ld, q, nrefl) = (self.n, self.nw, self.cap, self.q, self.nrefl.max(self.q));
         let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
         let nrot = self.nrot;
@@ -1569,7 +1573,10 @@ impl Kernel<'_> {
         // products if it gave them, else one pass over A.
         match self.rows {
             Some(rows) => rows.row_products(&self.w.x[..n], self.w.y),
-            None => row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y),
+            None => {
+                row_products(self.A, n, self.row_len, &self.w.x[..n], self.w.y);
+                self.products = true;
+            }
         }
         for i in 0..self.m {
             let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
@@ -1598,6 +1605,15 @@ impl Kernel<'_> {
 
     /// Forms J = J0 H_0 .. H_{q-1} and L^-T (in Li) of a deferred start: from here on the
     /// solve runs as from an explicit start.
+    ///
+    /// Iterating on the implicit J instead does not pay: a pass of L and the stored
+    /// reflections and rotations (d = J'n, or z = J2 d2 backward) costs 1/26 of forming J
+    /// at n 120 (101 reflections; 1/30 with the reflections four at a time, 1/75 for the
+    /// solve with L alone) and 1/17 at n 60 on the qp bench (2026-12-21), where an
+    /// iteration needs two passes and a drop a third: 57 and 35 passes for the 24 and 16
+    /// iterations after those starts. Forming only J2 and taking d1 through R
+    /// (R^-T N'H^-1 n) loses too: J2 is nw - q backward passes, each drop one more, each
+    /// iteration two solves with L, and d1 so squares the conditioning of R.
     fn materialize(&mut self) {
         if !self.deferred {
             return;
@@ -2083,6 +2099,8 @@ impl Kernel<'_> {
         self.prepare_pricing();
         loop {
             let found = self.most_violated();
+            // Only the first pass may read violation_free's products: x moves from here.
+            self.products = false;
             if let Some((usize::MAX, _)) = found {
                 return Status::NumericalError;
             }
@@ -2310,7 +2328,13 @@ impl Kernel<'_> {
         for chunk in idx.chunks(PRICE_CHUNK) {
             // a_i'x of the chunk's rows in one kernel call (four rows per pass over x).
             let mut vals = [0.0f64; PRICE_CHUNK];
-            row_values(self.A, n, self.row_len, chunk, &self.w.x[..n], &mut vals);
+            if self.products {
+                for (v, &i) in vals.iter_mut().zip(chunk) {
+                    *v = self.w.y[i];
+                }
+            } else {
+                row_values(self.A, n, self.row_len, chunk, &self.w.x[..n], &mut vals);
+            }
             for (&i, &ax) in chunk.iter().zip(&vals) {
                 let t = self.w.slot[i];
                 let v = if t == NONE { ax } else { ax - self.w.x[t] };
@@ -2642,6 +2666,7 @@ impl Kernel<'_> {
     /// x and the multipliers of the working set held as equalities:
     /// x = J1 R^-T b - J2 J2' f, uact = R^-1 (R^-T b + J1' f) (slacks have no linear term).
     fn equality_solve(&mut self) {
+        self.products = false;
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         let f: &[f64] = if self.prox > 0.0 || self.nfold > 0 {
             self.w.feff
@@ -2663,6 +2688,7 @@ impl Kernel<'_> {
     /// of every update): the correction solves the same system with (f, b) = (g, -c),
     /// dx = -J1 R^-T c - J2 J2' g, du = R^-1 (-R^-T c + J1' g).
     fn refine(&mut self) {
+        self.products = false;
         let (n, nw, ld, q) = (self.n, self.nw, self.cap, self.q);
         let f: &[f64] = if self.nfold > 0 { self.w.feff } else { self.f };
         let H: &[f64] = if self.nfold > 0 { self.w.Hf } else { self.H };
