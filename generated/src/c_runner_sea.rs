@@ -786,6 +786,16 @@ impl Solver {
         let (qp::QpData { H, f, A, l, u, .. }, sq) = self
             .kernel
             .data_and_row_squares_mut();
+        let (Ok(H), Ok(f), Ok(A), Ok(l), Ok(u), Ok(sq)) = (
+            <&mut [f64; VARIABLES * VARIABLES]>::try_from(H),
+            <&mut [f64; VARIABLES]>::try_from(f),
+            <&mut [f64; ROWS * VARIABLES]>::try_from(A),
+            <&mut [f64; ROWS]>::try_from(l),
+            <&mut [f64; ROWS]>::try_from(u),
+            <&mut [f64; ROWS]>::try_from(sq),
+        ) else {
+            return false;
+        };
         for j in 0..STEPS {
             let mut acc = [0.0; JOINTS];
             for s in j..STEPS {
