@@ -5,6 +5,10 @@
 //! that change contact modes inside the horizon, the lengths the kernel priced with are those
 //! of the rows it was given, and the products equal the stored rows' own, at the solution and
 //! at a random plan, to rounding.
+//!
+//! On ticks whose Jacobians change (as on a robot; `next_tick` keeps them, and with them H and
+//! every contact row, fixed), the warm plan is the cold one: nothing of a tick's rows may be
+//! reused for the next.
 
 use mpc_codegen::equivalence::{load_params, next_tick};
 use mpc_runtime::mpc::{MpcStatus, PredictiveSolver};
@@ -106,6 +110,85 @@ given_rows_test!(
 );
 given_rows_test!(
     humanoid_3d_given_rows_match_rows,
+    humanoid_3d,
+    "humanoid_3d.json"
+);
+
+/// Agreement of the warm and the cold plan of one tick relative to 1 + |plan|: the same
+/// optimum through other factorizations (folded soft rows move the humanoid's plans by up to
+/// 1e-7 of that along flat directions), the equivalence harness's tolerance. A row left from
+/// the tick before moves the plan by far more.
+const PLAN_TOL: f64 = 1e-6;
+
+macro_rules! moving_jacobians_test {
+    ($name:ident, $module:ident, $file:literal) => {
+        #[test]
+        fn $name() {
+            std::thread::Builder::new()
+                .stack_size(512 << 20)
+                .spawn(|| {
+                    use mpc_generated::$module::Solver;
+                    let path = format!("{}/../specs/{}", env!("CARGO_MANIFEST_DIR"), $file);
+                    let spec = Spec::load(&path).expect("shipped spec is valid");
+                    let mut warm = Box::new(Solver::new().expect("solver"));
+                    let mut cold = Box::new(Solver::new().expect("solver"));
+                    let (mut compared, mut accepted) = (0, 0);
+                    for index in 0..8 {
+                        let mut tick = seeded_params(&spec, 57, index, &InstanceOptions::default());
+                        warm.reset_warm_start();
+                        for t in 0..8 {
+                            if t > 0 {
+                                tick = next_tick(&tick, CONTROL_DT);
+                                // The legs move: every entry of J_C,i,l changes by up to 1 %.
+                                for (i, jl) in tick.J_l.iter_mut().enumerate() {
+                                    for (e, v) in jl.iter_mut().enumerate() {
+                                        *v *= 1.0 + 0.01 * (0.7 * (e + 5 * i + 11 * t) as f64).sin();
+                                    }
+                                }
+                            }
+                            assert!(load_params(warm.as_mut(), &tick), "parameter sizes match");
+                            assert!(load_params(cold.as_mut(), &tick), "parameter sizes match");
+                            let rw = warm.solve();
+                            cold.reset_warm_start();
+                            let rc = cold.solve();
+                            assert_eq!(rw.status, rc.status, "{}: instance {index} tick {t}", $file);
+                            if rw.status != MpcStatus::Solved {
+                                continue;
+                            }
+                            let (xw, xc) = (warm.solution(), cold.solution());
+                            let scale = 1.0 + xc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                            let gap = xw.iter().zip(xc).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                            assert!(
+                                gap <= PLAN_TOL * scale,
+                                "{}: instance {index} tick {t}: warm and cold plans differ by {gap}",
+                                $file
+                            );
+                            compared += 1;
+                            accepted += usize::from(t > 0 && rw.iterations == 0);
+                        }
+                    }
+                    // The comparisons include warm starts accepted without an iteration.
+                    assert!(compared >= 40 && accepted > 0, "{}: {compared} {accepted}", $file);
+                })
+                .expect("thread")
+                .join()
+                .expect("ticks");
+        }
+    };
+}
+
+moving_jacobians_test!(
+    c_runner_sea_warm_plan_follows_moving_jacobians,
+    c_runner_sea,
+    "c_runner_sea.json"
+);
+moving_jacobians_test!(
+    c_runner_vea_warm_plan_follows_moving_jacobians,
+    c_runner_vea,
+    "c_runner_vea.json"
+);
+moving_jacobians_test!(
+    humanoid_3d_warm_plan_follows_moving_jacobians,
     humanoid_3d,
     "humanoid_3d.json"
 );
