@@ -5,8 +5,7 @@
 //! on the states simulated from its plan.
 #![allow(non_snake_case)]
 
-#[path = "formulation_specs.rs"]
-mod specs;
+use crate::formulation_specs as specs;
 
 use mpc_spec::Spec;
 use mpc_spec::condensed::CondensedQp;

@@ -7,8 +7,7 @@
 //! row (unilaterality, a sole edge or a torque limit), even with roomy soles.
 #![allow(non_snake_case)]
 
-#[path = "formulation_specs.rs"]
-mod specs;
+use crate::formulation_specs as specs;
 
 use mpc_spec::Spec;
 use mpc_spec::condensed::CondensedQp;

@@ -3,8 +3,7 @@
 //! validation of the tick parameters.
 #![allow(non_snake_case)]
 
-#[path = "formulation_specs.rs"]
-mod specs;
+use crate::formulation_specs as specs;
 
 use mpc_spec::Spec;
 use mpc_spec::condensed::CondensedQp;

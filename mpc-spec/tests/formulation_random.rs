@@ -3,8 +3,7 @@
 //! special situations present in a batch).
 #![allow(non_snake_case)]
 
-#[path = "formulation_specs.rs"]
-mod specs;
+use crate::formulation_specs as specs;
 
 use mpc_spec::Spec;
 use mpc_spec::model::ActuatorModel;

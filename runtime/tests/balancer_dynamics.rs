@@ -2,7 +2,7 @@
 //! in CoM coordinates, static equilibrium of the commanded wrenches and torques, Newton's
 //! law for the CoM compliance, and the direction of the foot compliance.
 #![allow(non_snake_case)]
-mod controller_support;
+use crate::controller_support;
 
 use controller_support::*;
 use mpc_runtime::balancer::{BalanceReference, Balancer, FootGoal, base_from_com};

@@ -1,8 +1,8 @@
 //! 10,000 instantaneous-distribution ticks allocate nothing, and the timing statistics are
 //! consistent.
 #![allow(non_snake_case)]
-mod alloc_counter;
-mod controller_support;
+use crate::alloc_counter;
+use crate::controller_support;
 
 use alloc_counter::allocations;
 use controller_support::mock::{Mock, N};

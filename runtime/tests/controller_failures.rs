@@ -1,7 +1,7 @@
 //! Bad input, singular configurations and a failing QP: errors with the documented safe
 //! command or fallback, never a panic or a non-finite torque.
 #![allow(non_snake_case)]
-mod controller_support;
+use crate::controller_support;
 
 use controller_support::*;
 use mpc_runtime::controller::{

@@ -2,7 +2,7 @@
 //! its analytic solution, and the parameter layout, hand-over and fallback of the tick with
 //! a recording mock solver.
 #![allow(non_snake_case)]
-mod controller_support;
+use crate::controller_support;
 
 use controller_support::mock::{Mock, N};
 use controller_support::*;

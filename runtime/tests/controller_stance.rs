@@ -1,7 +1,7 @@
 //! The controller tick with the instantaneous distribution: static double stance in closed
 //! form, friction / CoP on random configurations, and the distribution against clarabel.
 #![allow(non_snake_case)]
-mod controller_support;
+use crate::controller_support;
 
 use controller_support::*;
 use mpc_runtime::balancer::{BalanceReference, FootGoal};

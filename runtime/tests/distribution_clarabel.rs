@@ -1,7 +1,7 @@
 //! The instantaneous force distribution (eq. 11) against clarabel on random instances, and
 //! the contact constraints (eq. 3) of its solutions.
 #![allow(non_snake_case)]
-mod controller_support;
+use crate::controller_support;
 
 use controller_support::{clarabel_distribution, violation};
 use mpc_runtime::distribution::{

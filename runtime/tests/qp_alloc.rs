@@ -3,7 +3,7 @@
 
 use mpc_runtime::qp::{ArrayStorage, QpSolver, Settings, Status, VecStorage};
 
-mod alloc_counter;
+use crate::alloc_counter;
 use alloc_counter::allocations;
 
 const N: usize = 12;

@@ -6,7 +6,7 @@
 //! constraints' null space), which a Goldfarb-Idnani method cannot factor: the kernel reports
 //! them by default and solves them with its proximal setting.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{Settings, SettingsBuilder, Status};
 use qp_common::*;

@@ -1,6 +1,6 @@
 //! Bad input, non-convex H, the iteration cap and a hand-derived optimum.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{
     Active, ArrayStorage, Constraint, InputError, QpSolver, Settings, SettingsBuilder, SetupError,

@@ -1,7 +1,7 @@
 //! The objective of a solve that ends with an accepted deferred warm start comes from the
 //! deferred solve (|L'x|^2, no pass over H): it equals 1/2 x'Hx + f'x of the returned x.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{Settings, Status};
 use qp_common::*;

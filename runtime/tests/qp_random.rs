@@ -1,6 +1,6 @@
 //! The kernel against clarabel on random problems of many shapes, with KKT checks.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{Settings, Status};
 use qp_common::*;

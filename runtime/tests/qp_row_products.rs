@@ -2,7 +2,7 @@
 //! (summed in another order) solve as the kernel's own, they are what the warm start's
 //! violation check uses, and the iteration still prices from A.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use std::cell::Cell;
 

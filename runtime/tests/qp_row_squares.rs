@@ -2,7 +2,7 @@
 //! squares solve as the kernel's own, the given values are what the solve prices with, and
 //! they serve the next solve only.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{QpSolver, Settings, Status, VecStorage};
 use qp_common::*;

@@ -1,7 +1,7 @@
 //! Row supports (`QpData::row_len`): a row is read only up to its support, so a problem
 //! whose rows carry garbage beyond their supports solves exactly as the one with zeros there.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{Settings, Status};
 use qp_common::*;

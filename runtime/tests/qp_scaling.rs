@@ -2,7 +2,7 @@
 //! variables x = D y (D diagonal > 0) leaves the sequence of working sets unchanged: the same
 //! iterations and y = D^-1 x. A Euclidean choice would depend on the units of x.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{Settings, Status};
 use qp_common::*;

@@ -1,7 +1,7 @@
 //! Soft rows handled natively (lazy slack coordinates) against the explicit-slack
 //! formulation, solved by clarabel and by the same kernel with the slacks as variables.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{
     ArrayStorage, HARD, InputError, QpSolver, Settings, SetupError, Status, VecStorage,

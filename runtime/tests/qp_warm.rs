@@ -2,7 +2,7 @@
 //! from the previous working set reaches the cold solution in fewer iterations; bad warm
 //! sets degrade to a correct solve.
 #![allow(non_snake_case)]
-mod qp_common;
+use crate::qp_common;
 
 use mpc_runtime::qp::{Active, Constraint, Settings, Side, Status};
 use qp_common::*;

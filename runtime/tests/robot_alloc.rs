@@ -1,6 +1,6 @@
 //! After construction, updating the state and every per-tick query allocates nothing.
-mod alloc_counter;
-mod robot_support;
+use crate::alloc_counter;
+use crate::robot_support;
 
 use alloc_counter::allocations;
 use mpc_runtime::robot::planar::planar_rows;

@@ -2,7 +2,7 @@
 //! energy, inverse dynamics columns, Lagrange's equations, momentum balance of every
 //! subtree, the potential energy gradient, and energy conservation of a falling robot.
 
-mod robot_support;
+use crate::robot_support;
 
 use mpc_runtime::robot::{BaseKind, JacobianFrame, RobotModel, RobotState};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};

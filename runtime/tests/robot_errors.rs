@@ -1,6 +1,6 @@
 //! Bad robots and bad inputs give a clear error, never a panic.
 
-mod robot_support;
+use crate::robot_support;
 
 use mpc_runtime::robot::planar::planar_rows;
 use mpc_runtime::robot::{BaseKind, JacobianFrame, RobotError, RobotModel, RobotState};

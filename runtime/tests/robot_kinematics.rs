@@ -1,7 +1,7 @@
 //! Frame and CoM Jacobians against central finite differences of forward kinematics, the
 //! planar row selection, and the mass properties against a direct sum over the URDF links.
 
-mod robot_support;
+use crate::robot_support;
 
 use mpc_runtime::robot::planar::{planar_rows, spatial_wrench};
 use mpc_runtime::robot::{JacobianFrame, RobotState};

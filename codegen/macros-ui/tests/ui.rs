@@ -1,6 +1,6 @@
 //! The macro's diagnostics, pinned: a bad spec is a compile error at the path literal that
 //! lists every problem with its JSON path. trybuild compiles each case in its own project
-//! under `target/tests/trybuild/mpc-macros`, which is the `CARGO_MANIFEST_DIR` the macro sees,
+//! under `target/tests/trybuild/mpc-macros-ui`, which is the `CARGO_MANIFEST_DIR` the macro sees,
 //! hence the `../../../../` in the fixtures' paths.
 
 #[test]

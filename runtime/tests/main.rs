@@ -1,0 +1,59 @@
+//! The integration tests of mpc-runtime, one module per file of `tests/`.
+//! One binary links the crate and its dependencies once and compiles each shared generic
+//! once, where one binary per file did it for every file. [`every_test_file_is_a_module`]
+//! keeps a new file in `tests/` from being silently left out (`autotests = false`).
+#![allow(non_snake_case)]
+
+mod alloc_counter;
+mod controller_support;
+mod qp_common;
+mod robot_support;
+
+mod balancer_dynamics;
+mod controller_alloc;
+mod controller_failures;
+mod controller_predictive;
+mod controller_stance;
+mod distribution_clarabel;
+mod joint_control_api;
+mod joint_control_closed_loop;
+mod qp_alloc;
+mod qp_classic;
+mod qp_input;
+mod qp_objective;
+mod qp_random;
+mod qp_row_products;
+mod qp_row_squares;
+mod qp_row_support;
+mod qp_scaling;
+mod qp_soft;
+mod qp_warm;
+mod robot_alloc;
+mod robot_dynamics;
+mod robot_errors;
+mod robot_kinematics;
+
+/// Each `tests/*.rs` file is declared above: with `autotests = false`, an undeclared file
+/// would never be compiled.
+#[test]
+fn every_test_file_is_a_module() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests");
+    let main = include_str!("main.rs");
+    let mut missing = Vec::new();
+    for entry in std::fs::read_dir(dir).expect("tests/ is readable") {
+        let path = entry.expect("directory entry").path();
+        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
+            continue;
+        };
+        if path.extension().is_some_and(|e| e == "rs")
+            && stem != "main"
+            && !main.lines().any(|l| l == format!("mod {stem};"))
+        {
+            missing.push(stem.to_string());
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "tests/main.rs does not declare: {missing:?}"
+    );
+}
