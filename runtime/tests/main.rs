@@ -4,6 +4,9 @@
 //! keeps a new file in `tests/` from being silently left out (`autotests = false`).
 #![allow(non_snake_case)]
 
+#[path = "../../tools/tests_declared.rs"]
+mod tests_declared;
+
 mod alloc_counter;
 mod controller_support;
 mod qp_common;
@@ -33,25 +36,11 @@ mod robot_dynamics;
 mod robot_errors;
 mod robot_kinematics;
 
-/// Each `tests/*.rs` file is declared above: with `autotests = false`, an undeclared file
-/// would never be compiled.
+/// Each `tests/*.rs` file is declared above.
 #[test]
 fn every_test_file_is_a_module() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests");
-    let main = include_str!("main.rs");
-    let mut missing = Vec::new();
-    for entry in std::fs::read_dir(dir).expect("tests/ is readable") {
-        let path = entry.expect("directory entry").path();
-        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
-            continue;
-        };
-        if path.extension().is_some_and(|e| e == "rs")
-            && stem != "main"
-            && !main.lines().any(|l| l == format!("mod {stem};"))
-        {
-            missing.push(stem.to_string());
-        }
-    }
+    let missing = tests_declared::undeclared(dir, include_str!("main.rs"));
     assert!(
         missing.is_empty(),
         "tests/main.rs does not declare: {missing:?}"

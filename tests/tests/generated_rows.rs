@@ -23,77 +23,85 @@ const CONTROL_DT: f64 = 1e-3;
 /// relative to sum_j |a_ij x_j| (rounding of a few dozen terms summed in another order).
 const TOL: f64 = 1e-13;
 
+/// The solvers hold their QP workspace inline (megabytes for soft specs): `f` runs on a
+/// thread with a large stack.
+fn on_large_stack(f: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .stack_size(512 << 20)
+        .spawn(f)
+        .expect("thread")
+        .join()
+        .expect("ticks");
+}
+
+/// The spec `file` of `specs/`.
+fn shipped_spec(file: &str) -> Spec {
+    let path = format!("{}/../specs/{file}", env!("CARGO_MANIFEST_DIR"));
+    Spec::load(&path).expect("shipped spec is valid")
+}
+
 macro_rules! given_rows_test {
     ($name:ident, $module:ident, $file:literal) => {
         #[test]
         fn $name() {
-            std::thread::Builder::new()
-                .stack_size(512 << 20)
-                .spawn(|| {
-                    use mpc_generated::$module::{ROWS, Solver, VARIABLES};
-                    let path = format!("{}/../specs/{}", env!("CARGO_MANIFEST_DIR"), $file);
-                    let spec = Spec::load(&path).expect("shipped spec is valid");
-                    let mut solver = Box::new(Solver::new().expect("solver"));
-                    let (mut checked, mut nonzero_rows, mut empty_rows) = (0, 0, 0);
-                    let mut out = vec![f64::NAN; ROWS];
-                    for index in 0..8 {
-                        let mut tick = seeded_params(&spec, 91, index, &InstanceOptions::default());
-                        solver.reset_warm_start();
-                        for t in 0..6 {
-                            assert!(load_params(solver.as_mut(), &tick), "parameter sizes match");
-                            let report = solver.solve();
-                            tick = next_tick(&tick, CONTROL_DT);
-                            if report.status == MpcStatus::InvalidInput {
-                                continue;
-                            }
-                            let k = solver.kernel();
-                            let data = k.data();
-                            let row = |i: usize| {
-                                &data.A[i * VARIABLES..][..data.row_len[i].min(VARIABLES)]
-                            };
-                            for i in 0..ROWS {
-                                let sq: f64 = row(i).iter().map(|v| v * v).sum();
-                                let soft = data.rho[i] < INFINITY;
-                                let want = (sq + if soft { 1.0 } else { 0.0 }).sqrt();
-                                let got = k.row_norms()[i];
-                                assert!(
-                                    (got - want).abs() <= TOL * want,
-                                    "{}: length of row {i}: {got} vs {want}",
-                                    $file
-                                );
-                                nonzero_rows += usize::from(sq > 0.0);
-                                empty_rows += usize::from(sq == 0.0);
-                            }
-                            let random: Vec<f64> = (0..VARIABLES)
-                                .map(|j| {
-                                    50.0 * (0.37 * (j + 7 * t + 13 * index as usize) as f64).sin()
-                                })
-                                .collect();
-                            for x in [k.x(), &random[..]] {
-                                out.fill(f64::NAN);
-                                solver.rows().row_products(x, &mut out);
-                                for i in 0..ROWS {
-                                    let want: f64 = row(i).iter().zip(x).map(|(a, v)| a * v).sum();
-                                    let mag: f64 =
-                                        row(i).iter().zip(x).map(|(a, v)| (a * v).abs()).sum();
-                                    assert!(
-                                        (out[i] - want).abs() <= TOL * mag,
-                                        "{}: product of row {i}: {} vs {want}",
-                                        $file,
-                                        out[i]
-                                    );
-                                }
-                            }
-                            checked += 1;
+            on_large_stack(|| {
+                use mpc_generated::$module::{ROWS, Solver, VARIABLES};
+                let spec = shipped_spec($file);
+                let mut solver = Box::new(Solver::new().expect("solver"));
+                let (mut checked, mut nonzero_rows, mut empty_rows) = (0, 0, 0);
+                let mut out = vec![f64::NAN; ROWS];
+                for index in 0..8 {
+                    let mut tick = seeded_params(&spec, 91, index, &InstanceOptions::default());
+                    solver.reset_warm_start();
+                    for t in 0..6 {
+                        assert!(load_params(solver.as_mut(), &tick), "parameter sizes match");
+                        let report = solver.solve();
+                        tick = next_tick(&tick, CONTROL_DT);
+                        if report.status == MpcStatus::InvalidInput {
+                            continue;
                         }
+                        let k = solver.kernel();
+                        let data = k.data();
+                        let row =
+                            |i: usize| &data.A[i * VARIABLES..][..data.row_len[i].min(VARIABLES)];
+                        for i in 0..ROWS {
+                            let sq: f64 = row(i).iter().map(|v| v * v).sum();
+                            let soft = data.rho[i] < INFINITY;
+                            let want = (sq + if soft { 1.0 } else { 0.0 }).sqrt();
+                            let got = k.row_norms()[i];
+                            assert!(
+                                (got - want).abs() <= TOL * want,
+                                "{}: length of row {i}: {got} vs {want}",
+                                $file
+                            );
+                            nonzero_rows += usize::from(sq > 0.0);
+                            empty_rows += usize::from(sq == 0.0);
+                        }
+                        let random: Vec<f64> = (0..VARIABLES)
+                            .map(|j| 50.0 * (0.37 * (j + 7 * t + 13 * index as usize) as f64).sin())
+                            .collect();
+                        for x in [k.x(), &random[..]] {
+                            out.fill(f64::NAN);
+                            solver.rows().row_products(x, &mut out);
+                            for i in 0..ROWS {
+                                let want: f64 = row(i).iter().zip(x).map(|(a, v)| a * v).sum();
+                                let mag: f64 =
+                                    row(i).iter().zip(x).map(|(a, v)| (a * v).abs()).sum();
+                                assert!(
+                                    (out[i] - want).abs() <= TOL * mag,
+                                    "{}: product of row {i}: {} vs {want}",
+                                    $file,
+                                    out[i]
+                                );
+                            }
+                        }
+                        checked += 1;
                     }
-                    // The checks saw solved ticks with both kinds of rows.
-                    assert!(checked >= 40, "{}: {checked} ticks checked", $file);
-                    assert!(nonzero_rows > 0 && empty_rows > 0, "{}", $file);
-                })
-                .expect("thread")
-                .join()
-                .expect("ticks");
+                }
+                // The checks saw solved ticks with both kinds of rows.
+                assert!(checked >= 40, "{}: {checked} ticks checked", $file);
+                assert!(nonzero_rows > 0 && empty_rows > 0, "{}", $file);
+            });
         }
     };
 }
@@ -124,55 +132,56 @@ macro_rules! moving_jacobians_test {
     ($name:ident, $module:ident, $file:literal) => {
         #[test]
         fn $name() {
-            std::thread::Builder::new()
-                .stack_size(512 << 20)
-                .spawn(|| {
-                    use mpc_generated::$module::Solver;
-                    let path = format!("{}/../specs/{}", env!("CARGO_MANIFEST_DIR"), $file);
-                    let spec = Spec::load(&path).expect("shipped spec is valid");
-                    let mut warm = Box::new(Solver::new().expect("solver"));
-                    let mut cold = Box::new(Solver::new().expect("solver"));
-                    let (mut compared, mut accepted) = (0, 0);
-                    for index in 0..8 {
-                        let mut tick = seeded_params(&spec, 57, index, &InstanceOptions::default());
-                        warm.reset_warm_start();
-                        for t in 0..8 {
-                            if t > 0 {
-                                tick = next_tick(&tick, CONTROL_DT);
-                                // The legs move: every entry of J_C,i,l changes by up to 1 %.
-                                for (i, jl) in tick.J_l.iter_mut().enumerate() {
-                                    for (e, v) in jl.iter_mut().enumerate() {
-                                        *v *= 1.0 + 0.01 * (0.7 * (e + 5 * i + 11 * t) as f64).sin();
-                                    }
+            on_large_stack(|| {
+                use mpc_generated::$module::Solver;
+                let spec = shipped_spec($file);
+                let mut warm = Box::new(Solver::new().expect("solver"));
+                let mut cold = Box::new(Solver::new().expect("solver"));
+                let (mut compared, mut accepted) = (0, 0);
+                for index in 0..8 {
+                    let mut tick = seeded_params(&spec, 57, index, &InstanceOptions::default());
+                    warm.reset_warm_start();
+                    for t in 0..8 {
+                        if t > 0 {
+                            tick = next_tick(&tick, CONTROL_DT);
+                            // The legs move: every entry of J_C,i,l changes by up to 1 %.
+                            for (i, jl) in tick.J_l.iter_mut().enumerate() {
+                                for (e, v) in jl.iter_mut().enumerate() {
+                                    *v *= 1.0 + 0.01 * (0.7 * (e + 5 * i + 11 * t) as f64).sin();
                                 }
                             }
-                            assert!(load_params(warm.as_mut(), &tick), "parameter sizes match");
-                            assert!(load_params(cold.as_mut(), &tick), "parameter sizes match");
-                            let rw = warm.solve();
-                            cold.reset_warm_start();
-                            let rc = cold.solve();
-                            assert_eq!(rw.status, rc.status, "{}: instance {index} tick {t}", $file);
-                            if rw.status != MpcStatus::Solved {
-                                continue;
-                            }
-                            let (xw, xc) = (warm.solution(), cold.solution());
-                            let scale = 1.0 + xc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                            let gap = xw.iter().zip(xc).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-                            assert!(
-                                gap <= PLAN_TOL * scale,
-                                "{}: instance {index} tick {t}: warm and cold plans differ by {gap}",
-                                $file
-                            );
-                            compared += 1;
-                            accepted += usize::from(t > 0 && rw.iterations == 0);
                         }
+                        assert!(load_params(warm.as_mut(), &tick), "parameter sizes match");
+                        assert!(load_params(cold.as_mut(), &tick), "parameter sizes match");
+                        let rw = warm.solve();
+                        cold.reset_warm_start();
+                        let rc = cold.solve();
+                        assert_eq!(rw.status, rc.status, "{}: instance {index} tick {t}", $file);
+                        if rw.status != MpcStatus::Solved {
+                            continue;
+                        }
+                        let (xw, xc) = (warm.solution(), cold.solution());
+                        let scale = 1.0 + xc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                        let gap = xw
+                            .iter()
+                            .zip(xc)
+                            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                        assert!(
+                            gap <= PLAN_TOL * scale,
+                            "{}: instance {index} tick {t}: warm and cold plans differ by {gap}",
+                            $file
+                        );
+                        compared += 1;
+                        accepted += usize::from(t > 0 && rw.iterations == 0);
                     }
-                    // The comparisons include warm starts accepted without an iteration.
-                    assert!(compared >= 40 && accepted > 0, "{}: {compared} {accepted}", $file);
-                })
-                .expect("thread")
-                .join()
-                .expect("ticks");
+                }
+                // The comparisons include warm starts accepted without an iteration.
+                assert!(
+                    compared >= 40 && accepted > 0,
+                    "{}: {compared} {accepted}",
+                    $file
+                );
+            });
         }
     };
 }
