@@ -1,10 +1,14 @@
 //! Shared by the one-binary integration tests of `mpc-runtime` and `mpc-spec`
-//! (`tests/main.rs` with `autotests = false`): a file of `tests/` that `main.rs` does not
-//! declare would never be compiled, so each binary checks that none is left out.
+//! (`tests/main.rs` with `autotests = false`, which includes this file by `#[path]`): a file of
+//! `tests/` that `main.rs` does not declare would never be compiled, so each binary checks
+//! that none is left out.
 
-/// The `*.rs` files of `dir`, other than `main.rs`, that `main` (the text of `main.rs`) does
-/// not declare with a line `mod NAME;`.
-pub fn undeclared(dir: &str, main: &str) -> Vec<String> {
+/// Each `tests/*.rs` file of the including crate, other than `main.rs`, is declared in its
+/// `main.rs` by a line `mod NAME;`.
+#[test]
+fn every_test_file_is_a_module() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests");
+    let main = std::fs::read_to_string(format!("{dir}/main.rs")).expect("tests/main.rs");
     let mut missing = Vec::new();
     for entry in std::fs::read_dir(dir).expect("tests/ is readable") {
         let path = entry.expect("directory entry").path();
@@ -19,5 +23,8 @@ pub fn undeclared(dir: &str, main: &str) -> Vec<String> {
         }
     }
     missing.sort();
-    missing
+    assert!(
+        missing.is_empty(),
+        "tests/main.rs does not declare: {missing:?}"
+    );
 }

@@ -1,6 +1,6 @@
 //! The integration tests of mpc-runtime, one module per file of `tests/`.
 //! One binary links the crate and its dependencies once and compiles each shared generic
-//! once, where one binary per file did it for every file. [`every_test_file_is_a_module`]
+//! once, where one binary per file did it for every file. `tests_declared`
 //! keeps a new file in `tests/` from being silently left out (`autotests = false`).
 #![allow(non_snake_case)]
 
@@ -35,14 +35,3 @@ mod robot_alloc;
 mod robot_dynamics;
 mod robot_errors;
 mod robot_kinematics;
-
-/// Each `tests/*.rs` file is declared above.
-#[test]
-fn every_test_file_is_a_module() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests");
-    let missing = tests_declared::undeclared(dir, include_str!("main.rs"));
-    assert!(
-        missing.is_empty(),
-        "tests/main.rs does not declare: {missing:?}"
-    );
-}
