@@ -277,39 +277,152 @@ fn tile<M: Arith, const R: usize, const C: usize>(
     acc
 }
 
-/// Rows k..k+R of U, columns j..j+C, minus the tile of rows ..k (the updates of the rows
-/// factored before them); only the entries on or above the diagonal when `diag` (j = k).
+/// Rows k..k+R of U, columns j..j+C, final: minus the tile of rows ..k, then the
+/// substitution with the factored diagonal block `d` (d[q][r] = U[k+q][k+r], 1/L on its
+/// diagonal) while the tile is in registers (each entry is loaded and stored once).
 #[inline(always)]
-fn update_tile<M: Arith, const R: usize, const C: usize>(
+fn solve_tile<M: Arith, const R: usize, const C: usize>(
     U: &mut [f64],
     n: usize,
     k: usize,
     j: usize,
-    diag: bool,
+    d: &[[f64; R]; R],
 ) {
     let acc = tile::<M, R, C>(U, n, k, U, n, j, 0, k);
-    // The diagonal tile's entries below the diagonal are not needed, which leaves LLVM a
-    // ragged set of lanes it vectorizes badly; kept (in a register or the stack), they
-    // vectorize as the other tiles do.
-    let acc = if diag {
-        core::hint::black_box(acc)
-    } else {
-        acc
-    };
-    for (r, a) in acc.iter().enumerate() {
-        let row = &mut U[(k + r) * n + j..(k + r) * n + j + C];
-        let from = if diag { r } else { 0 };
-        for (o, v) in row[from..].iter_mut().zip(&a[from..]) {
-            *o -= v;
+    let mut x = [[0.0f64; C]; R];
+    for r in 0..R {
+        let row = &U[(k + r) * n + j..(k + r) * n + j + C];
+        for c in 0..C {
+            x[r][c] = row[c] - acc[r][c];
+        }
+        for q in 0..r {
+            for c in 0..C {
+                x[r][c] = M::madd(-d[q][r], x[q][c], x[r][c]);
+            }
+        }
+        for c in 0..C {
+            x[r][c] *= d[r][r];
+        }
+    }
+    for (r, xr) in x.iter().enumerate() {
+        U[(k + r) * n + j..(k + r) * n + j + C].copy_from_slice(xr);
+    }
+}
+
+/// Rows k..k+rows of U, columns from..n, final, one entry at a time (the same operations in
+/// the same order as [`solve_tile`]): after a pivot failure in row k+rows of the block, so
+/// that the rows before the failing one are the factor's.
+#[inline(never)]
+fn solve_columns<M: Arith, const R: usize>(
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    rows: usize,
+    from: usize,
+    d: &[[f64; R]; R],
+) {
+    for j in from..n {
+        for r in 0..rows.min(R) {
+            let mut acc = 0.0;
+            for t in 0..k {
+                acc = M::madd(U[t * n + k + r], U[t * n + j], acc);
+            }
+            let mut x = U[(k + r) * n + j] - acc;
+            for (q, dq) in d.iter().enumerate().take(r) {
+                x = M::madd(-dq[r], U[(k + q) * n + j], x);
+            }
+            U[(k + r) * n + j] = x * d[r][r];
         }
     }
 }
 
-/// Rows k..k+R of U (R = the block's rows), columns k..n: the lower triangle of H
-/// transposed (plus the shift on the diagonal), minus the updates of rows ..k: the diagonal
-/// block's upper triangle, then tiles of C = 12 and 8 (4) columns, then single columns.
+/// Rows k..k+R of U, columns k..k+C (C >= R: the diagonal block and the first C - R columns
+/// right of it), final: minus the tile of rows ..k (one tile of C columns: the diagonal
+/// block alone would be a few serial chains of fused multiply-adds), then factored in
+/// registers row by row (pivots in order: a failure is found at its column, and the rows
+/// before it are completed to n by [`solve_columns`]). The factored diagonal block.
 #[inline(always)]
-fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n: usize, k: usize) {
+fn factor_head<M: Arith, const R: usize, const C: usize>(
+    H: &[f64],
+    shift: f64,
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    pivot_tol: f64,
+    scale: f64,
+) -> Result<[[f64; R]; R], Factor> {
+    let acc = tile::<M, R, C>(U, n, k, U, n, k, 0, k);
+    // The entries below the diagonal are not needed, which leaves LLVM a ragged set of
+    // lanes it vectorizes badly (scalar multiply-adds and shuffles in the loop); kept (in a
+    // register or the stack), they vectorize as the other tiles do.
+    let acc = core::hint::black_box(acc);
+    let mut x = [[0.0f64; C]; R];
+    for (r, (xr, ar)) in x.iter_mut().zip(&acc).enumerate() {
+        let row = &U[(k + r) * n + k..(k + r) * n + k + C];
+        for c in r..C {
+            xr[c] = row[c] - ar[c];
+        }
+    }
+    let mut d = [[0.0f64; R]; R];
+    for p in 0..R {
+        let (above, rest) = x.split_at_mut(p);
+        let xp = &mut rest[0];
+        for xq in above.iter() {
+            let a = -xq[p];
+            for c in p..C {
+                xp[c] = M::madd(a, xq[c], xp[c]);
+            }
+        }
+        let hii = H[(k + p) * n + k + p] + shift;
+        let s = xp[p];
+        if s <= pivot_tol * hii.abs() || s.is_nan() {
+            for (r, xr) in x.iter().enumerate().take(p) {
+                U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
+            }
+            solve_columns::<M, R>(U, n, k, p, k + C, &d);
+            // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
+            // clearly negative pivot proves indefiniteness.
+            return Err(if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
+                Factor::NotConvex
+            } else {
+                Factor::Singular
+            });
+        }
+        // sqrt(s) / s: the square root and the division run side by side, not one after
+        // the other (both are long, and every later pivot waits on this one); a subnormal
+        // s (1/s = inf) takes the serial form.
+        let inv = M::sqrt(s) * (1.0 / s);
+        let inv = if inv.is_finite() {
+            inv
+        } else {
+            1.0 / M::sqrt(s)
+        };
+        xp[p] = inv;
+        for v in &mut xp[p + 1..] {
+            *v *= inv;
+        }
+        d[p][p..].copy_from_slice(&xp[p..R]);
+    }
+    for (r, xr) in x.iter().enumerate() {
+        U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
+    }
+    Ok(d)
+}
+
+/// Rows k..k+R of U (R = the block's rows), final: the lower triangle of H transposed (plus
+/// the shift on the diagonal) minus the updates of rows ..k, the first tile with the
+/// diagonal block factored ([`factor_head`]), then tiles of C = 12 and 8 (4) columns, then
+/// single columns, each updated and solved with the diagonal block at once.
+#[inline(always)]
+fn factor_rows<M: Arith, const R: usize>(
+    H: &[f64],
+    shift: f64,
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    pivot_tol: f64,
+    scale: f64,
+) -> Factor {
     // U[k + r][j] = H[j][k + r] for j >= k + r (block by block: the rows written stay in the
     // cache for the tiles): the diagonal block's triangle, then four rows of H at a time
     // into four contiguous entries of each row of U (a 4 x R transpose in registers; one
@@ -325,51 +438,76 @@ fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n
             None => [0.0; R],
         }
     };
-    let (_, urows) = U.split_at_mut(k * n);
-    let urows = &mut urows[..R * n];
-    let mut j = k + R;
-    while j + 4 <= n {
-        let h = [block(j), block(j + 1), block(j + 2), block(j + 3)];
-        for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
-            if let Some(dst) = urow[j..].first_chunk_mut::<4>() {
-                *dst = [h[0][r], h[1][r], h[2][r], h[3][r]];
+    {
+        let (_, urows) = U.split_at_mut(k * n);
+        let urows = &mut urows[..R * n];
+        let mut j = k + R;
+        while j + 4 <= n {
+            let h = [block(j), block(j + 1), block(j + 2), block(j + 3)];
+            for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
+                if let Some(dst) = urow[j..].first_chunk_mut::<4>() {
+                    *dst = [h[0][r], h[1][r], h[2][r], h[3][r]];
+                }
             }
+            j += 4;
         }
-        j += 4;
-    }
-    while j < n {
-        let h = block(j);
-        for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
-            urow[j] = h[r];
+        while j < n {
+            let h = block(j);
+            for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
+                urow[j] = h[r];
+            }
+            j += 1;
         }
-        j += 1;
     }
     for r in 0..R {
         U[(k + r) * n + k + r] += shift;
     }
-    if k == 0 {
-        return;
-    }
-    update_tile::<M, R, R>(U, n, k, k, true);
-    let mut j = k + R;
+    // The first tile: 12, 8 or 4 columns (R in the last block when fewer than 4 are left).
+    let cols = n - k;
+    let head = if M::WIDE && cols >= 12 {
+        (
+            12,
+            factor_head::<M, R, 12>(H, shift, U, n, k, pivot_tol, scale),
+        )
+    } else if M::WIDE && cols >= 8 {
+        (
+            8,
+            factor_head::<M, R, 8>(H, shift, U, n, k, pivot_tol, scale),
+        )
+    } else if cols >= 4 {
+        (
+            4,
+            factor_head::<M, R, 4>(H, shift, U, n, k, pivot_tol, scale),
+        )
+    } else {
+        (
+            R,
+            factor_head::<M, R, R>(H, shift, U, n, k, pivot_tol, scale),
+        )
+    };
+    let (mut j, d) = match head {
+        (c, Ok(d)) => (k + c, d),
+        (_, Err(f)) => return f,
+    };
     if M::WIDE {
         while j + 12 <= n {
-            update_tile::<M, R, 12>(U, n, k, j, false);
+            solve_tile::<M, R, 12>(U, n, k, j, &d);
             j += 12;
         }
         while j + 8 <= n {
-            update_tile::<M, R, 8>(U, n, k, j, false);
+            solve_tile::<M, R, 8>(U, n, k, j, &d);
             j += 8;
         }
     }
     while j + 4 <= n {
-        update_tile::<M, R, 4>(U, n, k, j, false);
+        solve_tile::<M, R, 4>(U, n, k, j, &d);
         j += 4;
     }
     while j < n {
-        update_tile::<M, R, 1>(U, n, k, j, false);
+        solve_tile::<M, R, 1>(U, n, k, j, &d);
         j += 1;
     }
+    Factor::Ok
 }
 
 /// The body of [`cholesky`].
@@ -377,45 +515,16 @@ fn update_rows<M: Arith, const R: usize>(H: &[f64], shift: f64, U: &mut [f64], n
 fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
     // Left-looking Cholesky by blocks of rows of U = L' (row-major upper triangle; below
-    // its diagonal U is neither written nor read): rows K = k..k+kb are first set to
+    // its diagonal U is neither written nor read): rows K = k..k+kb are set to
     // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
     // (an entry is loaded and stored once for all the rows above it, not once per panel),
-    // then factored among themselves (pivots in order: a failure is found at its column).
+    // the diagonal block is factored, and each tile is solved with it before it is stored.
     let mut k = 0;
     while k < n {
         let kb = (n - k).min(BLOCK);
-        by_rows!(kb, update_rows::<M>(H, shift, U, n, k));
-        for p in k..k + kb {
-            let (above, rest) = U.split_at_mut(p * n);
-            let rowp = &mut rest[..n];
-            for s in k..p {
-                let us = &above[s * n..(s + 1) * n];
-                M::axpy(-us[p], &us[p..n], &mut rowp[p..n]);
-            }
-            let hii = H[p * n + p] + shift;
-            let s = rowp[p];
-            if s <= pivot_tol * hii.abs() || s.is_nan() {
-                // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
-                // clearly negative pivot proves indefiniteness.
-                return if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
-                    Factor::NotConvex
-                } else {
-                    Factor::Singular
-                };
-            }
-            // sqrt(s) / s: the square root and the division run side by side, not one
-            // after the other (both are long, and every later pivot waits on this one); a
-            // subnormal s (1/s = inf) takes the serial form.
-            let inv = M::sqrt(s) * (1.0 / s);
-            let inv = if inv.is_finite() {
-                inv
-            } else {
-                1.0 / M::sqrt(s)
-            };
-            rowp[p] = inv;
-            for v in &mut rowp[p + 1..n] {
-                *v *= inv;
-            }
+        let f = by_rows!(kb, factor_rows::<M>(H, shift, U, n, k, pivot_tol, scale));
+        if f != Factor::Ok {
+            return f;
         }
         k += kb;
     }
@@ -1016,8 +1125,9 @@ mod tests {
         L
     }
 
-    /// Both kernels at sizes on and off the block size (four rows, tiles of four and eight
-    /// columns) and the MPCs' sizes, with the row stride of the inverse above n: the rounding
+    /// Both kernels at sizes on and off the block size (four rows, a last block of one, two or
+    /// three; first and later tiles of twelve, eight, four and one columns) and the MPCs'
+    /// sizes, with the row stride of the inverse above n: the rounding
     /// error bounds of a backward stable factorization and triangular inverse hold entry by
     /// entry, |LL' - H - shift I| <= 2 (n + 1) eps |L||L'| and |L^-1 L - I| <= 2 (n + 1) eps
     /// |L^-1||L| (a wrong block or tile is off by far more); the factorization does not
@@ -1032,6 +1142,7 @@ mod tests {
             (3, 0.0),
             (5, 0.25),
             (17, 0.0),
+            (30, 0.0),
             (61, 0.0),
             (180, 0.0),
             (183, 0.25),
@@ -1149,6 +1260,7 @@ mod tests {
         let cases: &[(usize, &[usize])] = &[
             (5, &[1, 3, 4]),
             (17, &[2, 4, 7, 8, 16]),
+            (30, &[13, 29]),
             (61, &[5, 30, 57, 60]),
             (183, &[100, 181, 182]),
         ];
