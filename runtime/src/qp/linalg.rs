@@ -56,6 +56,12 @@ trait Arith {
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
     /// The square root (libm's `sqrtsd` is a legacy SSE instruction: amid AVX code it stalls).
     fn sqrt(x: f64) -> f64;
+    /// x[r][c] = h[c][r] - a[r][c]: a 4 x 4 block of four rows of H read transposed, minus a
+    /// register tile (LLVM builds the transposition from scalar loads and stores).
+    #[inline(always)]
+    fn sub_transposed(h: [[f64; 4]; 4], a: [[f64; 4]; 4]) -> [[f64; 4]; 4] {
+        core::array::from_fn(|r| core::array::from_fn(|c| h[c][r] - a[r][c]))
+    }
 }
 
 /// Separate multiplies and adds, in the order of the plain kernels ([`dot`], [`axpy`]).
@@ -140,6 +146,42 @@ impl Arith for Fused {
     #[inline(always)]
     fn sqrt(x: f64) -> f64 {
         x.sqrt()
+    }
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn sub_transposed(h: [[f64; 4]; 4], a: [[f64; 4]; 4]) -> [[f64; 4]; 4] {
+        use core::arch::x86_64::{
+            _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_sub_pd,
+            _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+        };
+        let mut x = [[0.0f64; 4]; 4];
+        // SAFETY: `Fused` is only instantiated inside the `avx2,fma` copies of the kernels,
+        // which `dispatch!` runs only on CPUs with both (the intrinsics need AVX); the loads
+        // and stores are of whole local arrays of four. Intrinsics are the only way: from
+        // the safe form above LLVM emits four scalar loads and stores per column, a sixth
+        // of the factorization at n = 60.
+        unsafe {
+            let r0 = _mm256_loadu_pd(h[0].as_ptr());
+            let r1 = _mm256_loadu_pd(h[1].as_ptr());
+            let r2 = _mm256_loadu_pd(h[2].as_ptr());
+            let r3 = _mm256_loadu_pd(h[3].as_ptr());
+            // (h0[0] h1[0] h0[2] h1[2]), (h0[1] h1[1] h0[3] h1[3]) and the same of h2, h3.
+            let t0 = _mm256_unpacklo_pd(r0, r1);
+            let t1 = _mm256_unpackhi_pd(r0, r1);
+            let t2 = _mm256_unpacklo_pd(r2, r3);
+            let t3 = _mm256_unpackhi_pd(r2, r3);
+            let c = [
+                _mm256_permute2f128_pd::<0x20>(t0, t2),
+                _mm256_permute2f128_pd::<0x20>(t1, t3),
+                _mm256_permute2f128_pd::<0x31>(t0, t2),
+                _mm256_permute2f128_pd::<0x31>(t1, t3),
+            ];
+            for r in 0..4 {
+                let v = _mm256_sub_pd(c[r], _mm256_loadu_pd(a[r].as_ptr()));
+                _mm256_storeu_pd(x[r].as_mut_ptr(), v);
+            }
+        }
+        x
     }
 }
 
@@ -277,11 +319,51 @@ fn tile<M: Arith, const R: usize, const C: usize>(
     acc
 }
 
+/// x[r][c] = H[j + c][k + r] - acc[r][c] for c in from..C: the lower triangle of H read
+/// transposed, minus a tile (4 x 4 blocks by [`Arith::sub_transposed`], the rest one entry
+/// at a time).
+#[inline(always)]
+fn sub_block<M: Arith, const R: usize, const C: usize>(
+    H: &[f64],
+    n: usize,
+    k: usize,
+    j: usize,
+    acc: &[[f64; C]; R],
+    x: &mut [[f64; C]; R],
+    from: usize,
+) {
+    let mut c = from;
+    if R == 4 {
+        while c + 4 <= C {
+            let h: [[f64; 4]; 4] =
+                core::array::from_fn(|i| match H[(j + c + i) * n + k..].first_chunk::<4>() {
+                    Some(h) => *h,
+                    None => [0.0; 4],
+                });
+            let a: [[f64; 4]; 4] =
+                core::array::from_fn(|r| core::array::from_fn(|i| acc[r][c + i]));
+            let v = M::sub_transposed(h, a);
+            for r in 0..4 {
+                x[r][c..c + 4].copy_from_slice(&v[r]);
+            }
+            c += 4;
+        }
+    }
+    while c < C {
+        let h = &H[(j + c) * n + k..(j + c) * n + k + R];
+        for r in 0..R {
+            x[r][c] = h[r] - acc[r][c];
+        }
+        c += 1;
+    }
+}
+
 /// Rows k..k+R of U, columns j..j+C, final: minus the tile of rows ..k, then the
 /// substitution with the factored diagonal block `d` (d[q][r] = U[k+q][k+r], 1/L on its
 /// diagonal) while the tile is in registers (each entry is loaded and stored once).
 #[inline(always)]
 fn solve_tile<M: Arith, const R: usize, const C: usize>(
+    H: &[f64],
     U: &mut [f64],
     n: usize,
     k: usize,
@@ -290,11 +372,8 @@ fn solve_tile<M: Arith, const R: usize, const C: usize>(
 ) {
     let acc = tile::<M, R, C>(U, n, k, U, n, j, 0, k);
     let mut x = [[0.0f64; C]; R];
+    sub_block::<M, R, C>(H, n, k, j, &acc, &mut x, 0);
     for r in 0..R {
-        let row = &U[(k + r) * n + j..(k + r) * n + j + C];
-        for c in 0..C {
-            x[r][c] = row[c] - acc[r][c];
-        }
         for q in 0..r {
             for c in 0..C {
                 x[r][c] = M::madd(-d[q][r], x[q][c], x[r][c]);
@@ -314,6 +393,7 @@ fn solve_tile<M: Arith, const R: usize, const C: usize>(
 /// that the rows before the failing one are the factor's.
 #[inline(never)]
 fn solve_columns<M: Arith, const R: usize>(
+    H: &[f64],
     U: &mut [f64],
     n: usize,
     k: usize,
@@ -327,7 +407,7 @@ fn solve_columns<M: Arith, const R: usize>(
             for t in 0..k {
                 acc = M::madd(U[t * n + k + r], U[t * n + j], acc);
             }
-            let mut x = U[(k + r) * n + j] - acc;
+            let mut x = H[j * n + k + r] - acc;
             for (q, dq) in d.iter().enumerate().take(r) {
                 x = M::madd(-dq[r], U[(k + q) * n + j], x);
             }
@@ -357,12 +437,14 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     // register or the stack), they vectorize as the other tiles do.
     let acc = core::hint::black_box(acc);
     let mut x = [[0.0f64; C]; R];
-    for (r, (xr, ar)) in x.iter_mut().zip(&acc).enumerate() {
-        let row = &U[(k + r) * n + k..(k + r) * n + k + C];
-        for c in r..C {
-            xr[c] = row[c] - ar[c];
+    for c in 0..R {
+        let h = &H[(k + c) * n + k..(k + c) * n + k + c + 1];
+        for r in 0..=c {
+            let v = if r == c { h[r] + shift } else { h[r] };
+            x[r][c] = v - acc[r][c];
         }
     }
+    sub_block::<M, R, C>(H, n, k, k, &acc, &mut x, R);
     let mut d = [[0.0f64; R]; R];
     for p in 0..R {
         let (above, rest) = x.split_at_mut(p);
@@ -379,7 +461,7 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
             for (r, xr) in x.iter().enumerate().take(p) {
                 U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
             }
-            solve_columns::<M, R>(U, n, k, p, k + C, &d);
+            solve_columns::<M, R>(H, U, n, k, p, k + C, &d);
             // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
             // clearly negative pivot proves indefiniteness.
             return Err(if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
@@ -423,45 +505,6 @@ fn factor_rows<M: Arith, const R: usize>(
     pivot_tol: f64,
     scale: f64,
 ) -> Factor {
-    // U[k + r][j] = H[j][k + r] for j >= k + r (block by block: the rows written stay in the
-    // cache for the tiles): the diagonal block's triangle, then four rows of H at a time
-    // into four contiguous entries of each row of U (a 4 x R transpose in registers; one
-    // store per entry with its bounds checks cost a sixth of the factorization at n = 60).
-    for j in 0..R {
-        for r in 0..=j {
-            U[(k + r) * n + k + j] = H[(k + j) * n + k + r];
-        }
-    }
-    let block = |j: usize| -> [f64; R] {
-        match H[j * n + k..].first_chunk::<R>() {
-            Some(h) => *h,
-            None => [0.0; R],
-        }
-    };
-    {
-        let (_, urows) = U.split_at_mut(k * n);
-        let urows = &mut urows[..R * n];
-        let mut j = k + R;
-        while j + 4 <= n {
-            let h = [block(j), block(j + 1), block(j + 2), block(j + 3)];
-            for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
-                if let Some(dst) = urow[j..].first_chunk_mut::<4>() {
-                    *dst = [h[0][r], h[1][r], h[2][r], h[3][r]];
-                }
-            }
-            j += 4;
-        }
-        while j < n {
-            let h = block(j);
-            for (r, urow) in urows.chunks_exact_mut(n).enumerate() {
-                urow[j] = h[r];
-            }
-            j += 1;
-        }
-    }
-    for r in 0..R {
-        U[(k + r) * n + k + r] += shift;
-    }
     // The first tile: 12, 8 or 4 columns (R in the last block when fewer than 4 are left).
     let cols = n - k;
     let head = if M::WIDE && cols >= 12 {
@@ -491,20 +534,20 @@ fn factor_rows<M: Arith, const R: usize>(
     };
     if M::WIDE {
         while j + 12 <= n {
-            solve_tile::<M, R, 12>(U, n, k, j, &d);
+            solve_tile::<M, R, 12>(H, U, n, k, j, &d);
             j += 12;
         }
         while j + 8 <= n {
-            solve_tile::<M, R, 8>(U, n, k, j, &d);
+            solve_tile::<M, R, 8>(H, U, n, k, j, &d);
             j += 8;
         }
     }
     while j + 4 <= n {
-        solve_tile::<M, R, 4>(U, n, k, j, &d);
+        solve_tile::<M, R, 4>(H, U, n, k, j, &d);
         j += 4;
     }
     while j < n {
-        solve_tile::<M, R, 1>(U, n, k, j, &d);
+        solve_tile::<M, R, 1>(H, U, n, k, j, &d);
         j += 1;
     }
     Factor::Ok
@@ -1131,7 +1174,7 @@ mod tests {
     /// error bounds of a backward stable factorization and triangular inverse hold entry by
     /// entry, |LL' - H - shift I| <= 2 (n + 1) eps |L||L'| and |L^-1 L - I| <= 2 (n + 1) eps
     /// |L^-1||L| (a wrong block or tile is off by far more); the factorization does not
-    /// write U below its diagonal, the inverse leaves L^-T in U (exactly the transpose of
+    /// write U below its diagonal nor read H above it, the inverse leaves L^-T in U (exactly the transpose of
     /// L^-1), L^-1 is zero above its diagonal and its row padding is not written; the
     /// result agrees with the previous kernels (another order of the same sums).
     #[test]
@@ -1164,6 +1207,17 @@ mod tests {
                         "{what} {n} {i}"
                     );
                 }
+                // Only H's lower triangle is read: NaN above it changes nothing.
+                let mut Hl = H.clone();
+                for i in 0..n {
+                    Hl[i * n + i + 1..(i + 1) * n].fill(f64::NAN);
+                }
+                let mut Ul = std::vec![7.0; n * n];
+                assert_eq!(factor_with(plain, &Hl, shift, n, &mut Ul), Factor::Ok);
+                assert!(
+                    U.iter().zip(&Ul).all(|(a, b)| a == b),
+                    "{what} {n}: upper H"
+                );
                 let L = factor_of(&U, n);
                 for i in 0..n {
                     for j in 0..=i {
