@@ -429,7 +429,6 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     n: usize,
     k: usize,
     pivot_tol: f64,
-    scale: f64,
 ) -> Result<[[f64; R]; R], Factor> {
     let acc = tile::<M, R, C>(U, n, k, U, n, k, 0, k);
     // The entries below the diagonal are not needed, which leaves LLVM a ragged set of
@@ -462,6 +461,7 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
                 U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
             }
             solve_columns::<M, R>(H, U, n, k, p, k + C, &d);
+            let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
             // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
             // clearly negative pivot proves indefiniteness.
             return Err(if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
@@ -503,30 +503,17 @@ fn factor_rows<M: Arith, const R: usize>(
     n: usize,
     k: usize,
     pivot_tol: f64,
-    scale: f64,
 ) -> Factor {
     // The first tile: 12, 8 or 4 columns (R in the last block when fewer than 4 are left).
     let cols = n - k;
     let head = if M::WIDE && cols >= 12 {
-        (
-            12,
-            factor_head::<M, R, 12>(H, shift, U, n, k, pivot_tol, scale),
-        )
+        (12, factor_head::<M, R, 12>(H, shift, U, n, k, pivot_tol))
     } else if M::WIDE && cols >= 8 {
-        (
-            8,
-            factor_head::<M, R, 8>(H, shift, U, n, k, pivot_tol, scale),
-        )
+        (8, factor_head::<M, R, 8>(H, shift, U, n, k, pivot_tol))
     } else if cols >= 4 {
-        (
-            4,
-            factor_head::<M, R, 4>(H, shift, U, n, k, pivot_tol, scale),
-        )
+        (4, factor_head::<M, R, 4>(H, shift, U, n, k, pivot_tol))
     } else {
-        (
-            R,
-            factor_head::<M, R, R>(H, shift, U, n, k, pivot_tol, scale),
-        )
+        (R, factor_head::<M, R, R>(H, shift, U, n, k, pivot_tol))
     };
     let (mut j, d) = match head {
         (c, Ok(d)) => (k + c, d),
@@ -556,7 +543,6 @@ fn factor_rows<M: Arith, const R: usize>(
 /// The body of [`cholesky`].
 #[inline(always)]
 fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
-    let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
     // Left-looking Cholesky by blocks of rows of U = L' (row-major upper triangle; below
     // its diagonal U is neither written nor read): rows K = k..k+kb are set to
     // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
@@ -565,7 +551,7 @@ fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_t
     let mut k = 0;
     while k < n {
         let kb = (n - k).min(BLOCK);
-        let f = by_rows!(kb, factor_rows::<M>(H, shift, U, n, k, pivot_tol, scale));
+        let f = by_rows!(kb, factor_rows::<M>(H, shift, U, n, k, pivot_tol));
         if f != Factor::Ok {
             return f;
         }
