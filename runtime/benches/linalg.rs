@@ -1,5 +1,6 @@
 //! The dense factorization and the explicit inverse factor of the QP kernel at the sizes of
-//! the shipped MPCs (n = 60: C-Runner, n = 180: humanoid_3d's folded Hessian): `cholesky`
+//! the shipped MPCs (n = 60: C-Runner, n = 180: humanoid_3d's folded Hessian) and of the
+//! kernel bench's smallest and largest cases (n = 24, 120): `cholesky`
 //! alone and `cholesky_inverse` (the factor, then L^-1 and L^-T as the solver uses them; the
 //! replaced kernels with the solver's former transposition of L^-1), the current and the
 //! replaced kernels side by side, each as dispatched (AVX2+FMA copies where the CPU
@@ -28,7 +29,7 @@ fn spd(n: usize) -> Vec<f64> {
 
 fn factor(c: &mut Criterion) {
     let mut g = c.benchmark_group("linalg");
-    for n in [60, 180] {
+    for n in [24, 60, 120, 180] {
         // The solver's J has row stride W >= n (the capacity: n plus slack coordinates).
         let ld = n + 4;
         let H = spd(n);
