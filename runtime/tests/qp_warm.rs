@@ -209,12 +209,28 @@ fn an_unrelated_warm_set_costs_at_most_a_cold_start_plus_a_budget() {
 /// some active bounds, inactive rows, and at the end a copy of row 0 (a dependent member when
 /// both are in a warm set).
 fn many_active(rng: &mut Rng, n: usize, m: usize, active: usize) -> Problem {
+    many_active_on(rng, n, m, active, false)
+}
+
+/// [`many_active`], with `prefix` the rows supported on prefixes (zeros after), as the block
+/// lower triangular rows of a condensed MPC: active row k on its first 3 + 3k/2 entries (so
+/// that no s coordinates carry more than s active constraints with the bounds), the others
+/// on 3 (1 + (5 k mod (n / 3))), many of each support (at most n).
+fn many_active_on(rng: &mut Rng, n: usize, m: usize, active: usize, prefix: bool) -> Problem {
     let xs: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
     let mut p = Problem::free(n, random_spd(rng, n));
     // Stationarity: Hx* + f + A'y + z = 0.
     let mut g = p.hx(&xs);
     for k in 0..m {
-        let a: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
+        let mut a: Vec<f64> = (0..n).map(|_| uniform(rng, -1.0, 1.0)).collect();
+        if prefix {
+            let s = if k < active {
+                3 + 3 * k / 2
+            } else {
+                3 * (1 + (5 * k) % (n / 3).max(1))
+            };
+            a[s.min(n)..].fill(0.0);
+        }
         let v: f64 = a.iter().zip(&xs).map(|(a, b)| a * b).sum();
         if k == active {
             p.push_row(&a, v, v);
@@ -290,6 +306,60 @@ fn large_warm_sets_are_built_blocked_and_match_cold() {
         }
     }
     assert_eq!(ticks, 27);
+}
+
+/// Rows supported on prefixes, as a condensed MPC's (block lower triangular): the deferred
+/// start factors the reversed Hessian and orders its members by support, so that most of
+/// its reflections end early and J is formed from short ones. Odd and even sizes, loaded
+/// dense (supports found from the trailing zeros) or with the supports given and garbage
+/// beyond them; three ticks each (the later warm lists are the solver's own, already in
+/// order): every warm solve reaches the cold solution.
+#[test]
+fn staircase_warm_sets_are_built_from_short_reflections_and_match_cold() {
+    let mut rng = rng(16);
+    let mut ticks = 0;
+    for &(n, reps) in &[(13usize, 2usize), (30, 2), (49, 2)] {
+        for rep in 0..reps {
+            let p0 = many_active_on(&mut rng, n, 4 * n, n - 3, true);
+            let support: Vec<usize> =
+                p0.A.chunks(n)
+                    .map(|r| r.iter().rposition(|v| *v != 0.0).map_or(0, |k| k + 1))
+                    .collect();
+            assert!(
+                support.iter().filter(|&&s| s <= n / 2).count() >= n,
+                "n={n}"
+            );
+            let given = rep == 1;
+            let mut solver = kernel(&p0, Settings::default());
+            assert_eq!(solver.solve(), Status::Solved);
+            let mut warm: Vec<Active> = solver.working_set().collect();
+            assert!(warm.len() + 2 >= n, "n={n}: {} members", warm.len());
+            let mut p = p0;
+            for tick in 0..3 {
+                let label = format!("n={n} rep={rep} tick={tick}");
+                p = perturb(&mut rng, &p, 1e-2);
+                let mut A = p.A.clone();
+                if given {
+                    for (row, &s) in A.chunks_mut(n).zip(&support) {
+                        row[s..].fill(1e3);
+                    }
+                }
+                solver
+                    .load(&p.H, &p.f, &p.lb, &p.ub, &A, &p.l, &p.u)
+                    .unwrap();
+                if given {
+                    solver.data_mut().row_len.copy_from_slice(&support);
+                }
+                solver.set_working_set(&warm);
+                let st = solver.solve_warm();
+                assert!(solver.warm_blocked(), "{label}");
+                check_against_cold(&p, &solver, st, &label);
+                warm = solver.working_set().collect();
+                ticks += 1;
+            }
+        }
+    }
+    assert_eq!(ticks, 18);
 }
 
 /// The solver's answer on p against a cold solve, the KKT residual and clarabel's objective.

@@ -1249,6 +1249,6 @@ pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};
 // Fused copies of the iteration's vector kernels (a separate file, as above).
 mod vector;
 pub(crate) use vector::{
-    back_substitute, combine_rows, dot4, householder_rows, lower_row_norm, rotate, row_values,
-    rows_times, scaled_square, working_set_solve,
+    back_substitute, combine_rows, dot4, householder_rows, lower_row_norm, reversed_row_norm,
+    rotate, row_values, rows_times, scaled_square, working_set_solve,
 };

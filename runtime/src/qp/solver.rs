@@ -14,8 +14,8 @@
 use super::linalg::{
     Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
     combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
-    lower_row_norm, reflect_four, rotate, row_products, row_squares, row_values, rows_times,
-    scaled_square, two_rows, working_set_solve,
+    lower_row_norm, reflect_four, reversed_row_norm, rotate, row_products, row_squares, row_values,
+    rows_times, scaled_square, two_rows, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{
@@ -480,6 +480,7 @@ impl<S: Storage> QpSolver<S> {
             li_stale: false,
             restarted: false,
             deferred: false,
+            rev: false,
             nrefl: 0,
             nrot: 0,
             equality_free: false,
@@ -558,6 +559,14 @@ struct Kernel<'a> {
     /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
     /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
     deferred: bool,
+    /// Li holds the factor of the reversed Hessian P H P = L L' (P reverses x's coordinates):
+    /// J0 = P L^-T P = U^-T with U = P L P upper triangular, H = U U'. A row supported on its
+    /// first s entries (the condensed MPC rows, [`QpData::row_len`]) then has J0'a = U^-1 a
+    /// supported there too, and with the members ordered by that support
+    /// ([`Kernel::sort_warm`]) each reflection of the deferred start ends near its member's
+    /// support ([`Kernel::set_reflection_end`]): the start's solves, reflections and the forming of
+    /// J touch a fraction of the entries. Set for deferred starts only.
+    rev: bool,
     /// Reflections of the deferred start's J (the members it was built with, H_0 ..
     /// H_{nrefl-1}); the drops since ([`Self::drop_deferred`]) follow as `nrot` Givens
     /// rotations: J = J0 H_0 .. H_{nrefl-1} G_0 .. G_{nrot-1}, G_r acting on the columns
@@ -639,6 +648,38 @@ fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
     let s = tau * (g[k] + dot(&col[k + 1..len], &g[k + 1..len]));
     g[k] -= s;
     axpy(-s, &col[k + 1..len], &mut g[k + 1..len]);
+}
+
+/// y[..n] = J0'y on x's coordinates ([`Kernel::rev`]): L^-1 y, or P L^-1 P y.
+fn j0t_solve(Li: &[f64], n: usize, rev: bool, y: &mut [f64]) {
+    if rev {
+        y[..n].reverse();
+        forward_solve(Li, n, y);
+        y[..n].reverse();
+    } else {
+        forward_solve(Li, n, y);
+    }
+}
+
+/// y[..n] = J0 y on x's coordinates ([`Kernel::rev`]): L^-T y, or P L^-T P y.
+fn j0_solve(Li: &[f64], n: usize, rev: bool, y: &mut [f64]) {
+    if rev {
+        y[..n].reverse();
+        back_solve(Li, n, y);
+        y[..n].reverse();
+    } else {
+        back_solve(Li, n, y);
+    }
+}
+
+/// Reverses the order of the first n entries of four interleaved vectors (`G[4 t + l]`).
+fn reverse_four(G: &mut [f64], n: usize) {
+    for t in 0..n / 2 {
+        let u = n - 1 - t;
+        for l in 0..4 {
+            G.swap(4 * t + l, 4 * u + l);
+        }
+    }
 }
 
 /// The rotations of a deferred start's drops ([`Kernel::nrot`]: indices, cosines, sines)
@@ -1126,6 +1167,7 @@ impl Kernel<'_> {
         self.nfold = 0;
         self.li_stale = false;
         self.deferred = false;
+        self.rev = false;
         self.nrefl = 0;
         self.nrot = 0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
@@ -1147,16 +1189,34 @@ impl Kernel<'_> {
         }
         let mut blocked = false;
         if self.nfold == 0 && nb == 0 {
-            factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
-            if factor == Factor::Ok && q_warm > 0 {
-                // Deferring pays for small warm sets even one member at a time: each member
-                // then costs a triangular solve and the reflections before it (about q nw)
-                // instead of passes over J (about 3 (nw - q) nw). When every member fits the
-                // capacity with its slack coordinate the set is built four members at a time
-                // and J by blocks of reflections ([`Self::add_blocked`]), which pays for sets
-                // of any size.
-                blocked = self.blockable(q_warm);
-                self.deferred = blocked || 4 * q_warm <= n;
+            // Deferring pays for small warm sets even one member at a time: each member then
+            // costs a triangular solve and the reflections before it (about q nw) instead of
+            // passes over J (about 3 (nw - q) nw). When every member fits the capacity with
+            // its slack coordinate the set is built four members at a time and J by blocks of
+            // reflections ([`Self::add_blocked`]), which pays for sets of any size. A deferred
+            // start factors the reversed Hessian ([`Self::rev`]; R is scratch until the
+            // members' columns), else (or if that fails) H as it is.
+            let blockable = q_warm > 0 && self.blockable(q_warm);
+            let defer = blockable || (q_warm > 0 && 4 * q_warm <= n);
+            if defer {
+                let Hr = &mut self.w.R[..n * n];
+                for a in 0..n {
+                    for (b, &h) in self.H[a * n..a * n + a + 1].iter().enumerate() {
+                        Hr[(n - 1 - b) * n + n - 1 - a] = h;
+                    }
+                }
+                factor = cholesky(Hr, 0.0, n, self.w.Li, tol);
+                self.rev = factor == Factor::Ok;
+            }
+            if !self.rev {
+                factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
+            }
+            if factor == Factor::Ok && defer {
+                blocked = blockable;
+                self.deferred = true;
+            }
+            if self.rev {
+                self.sort_warm(q_warm);
             }
             if factor == Factor::Ok && !self.deferred {
                 invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
@@ -1286,7 +1346,7 @@ impl Kernel<'_> {
                 *dj = s * a;
             }
         }
-        forward_solve(self.w.Li, n, d);
+        j0t_solve(self.w.Li, n, self.rev, d);
         if c >= n {
             let t = self.w.slot[c - n];
             if t != NONE {
@@ -1294,7 +1354,8 @@ impl Kernel<'_> {
             }
         }
         for k in 0..q {
-            reflect(&self.w.R[k * ld..k * ld + nw], k, self.w.z[k], d);
+            let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
+            reflect(&self.w.R[k * ld..k * ld + e], k, self.w.z[k], &mut d[..e]);
         }
         let dn: f64 = d.iter().map(|v| v * v).sum();
         let zn: f64 = d[q..].iter().map(|v| v * v).sum();
@@ -1302,9 +1363,65 @@ impl Kernel<'_> {
             let col = &mut self.w.R[q * ld..q * ld + nw];
             col.copy_from_slice(d);
             self.w.z[q] = householder_column(col, q);
+            self.set_reflection_end(q);
             self.push_member(c, side, 0.0);
         }
         true
+    }
+
+    /// Records where the reflection of member k of a deferred start ends (v_k is zero from
+    /// there; from R's column k) in `fold`, unused while no row is folded (a deferred start
+    /// has none); a reflection beyond fold's length ends at nw.
+    fn set_reflection_end(&mut self, k: usize) {
+        let (ld, nw) = (self.cap, self.nw);
+        if k < self.w.fold.len() && k < nw {
+            let tail = &self.w.R[k * ld + k + 1..k * ld + nw];
+            self.w.fold[k] = k + 1 + tail.iter().rposition(|v| *v != 0.0).map_or(0, |p| p + 1);
+        }
+    }
+
+    /// Orders the warm list by where each member's J0'n_c ends with the reversed factor
+    /// ([`Self::rev`]): a bound c at c + 1, a hard row after its last nonzero entry, soft rows
+    /// (their slack coordinate lies beyond x) last. Members that end early then come first
+    /// and their reflections stay short. The keys wait in `fold` (free until the start's
+    /// reflections, [`Self::set_reflection_end`]); a list longer than fold stays as it is.
+    /// A stable insertion sort: the next tick's list, this one's working set, is nearly
+    /// sorted.
+    fn sort_warm(&mut self, q_warm: usize) {
+        let (n, m) = (self.n, self.m);
+        if q_warm > self.w.fold.len() {
+            return;
+        }
+        for k in 0..q_warm {
+            let c = self.w.warm_id[k];
+            self.w.fold[k] = if c < n {
+                c + 1
+            } else if c < n + m {
+                let i = c - n;
+                if self.soft(i) {
+                    n + 1
+                } else {
+                    let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
+                    row.iter().rposition(|v| *v != 0.0).map_or(0, |p| p + 1)
+                }
+            } else {
+                n + 2
+            };
+        }
+        let w = &mut self.w;
+        for k in 1..q_warm {
+            let (c, side, key) = (w.warm_id[k], w.warm_side[k], w.fold[k]);
+            let mut j = k;
+            while j > 0 && w.fold[j - 1] > key {
+                w.warm_id[j] = w.warm_id[j - 1];
+                w.warm_side[j] = w.warm_side[j - 1];
+                w.fold[j] = w.fold[j - 1];
+                j -= 1;
+            }
+            w.warm_id[j] = c;
+            w.warm_side[j] = side;
+            w.fold[j] = key;
+        }
     }
 
     /// Gives soft row i its slack coordinate during a deferred start if it has none (a
@@ -1438,14 +1555,21 @@ impl Kernel<'_> {
                     }
                 }
             }
-            forward_solve_four(self.w.Li, n, G);
+            if self.rev {
+                reverse_four(G, n);
+                forward_solve_four(self.w.Li, n, G);
+                reverse_four(G, n);
+            } else {
+                forward_solve_four(self.w.Li, n, G);
+            }
             for (r, &(c, side)) in group[..g].iter().enumerate() {
                 if c >= n && self.w.slot[c - n] != NONE {
                     let t = self.w.slot[c - n];
                     G[4 * t + r] = -f64::from(side) / libm::sqrt(self.rho[c - n]);
                 }
             }
-            reflect_four(self.w.R, ld, q, &self.w.z[..q], G, nw);
+            let ends = &self.w.fold[..q.min(self.w.fold.len())];
+            reflect_four(self.w.R, ld, q, &self.w.z[..q], ends, G, nw);
             for r in 0..g {
                 let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
                 for (cv, gt) in col.iter_mut().zip(G.chunks_exact(4)) {
@@ -1462,12 +1586,14 @@ impl Kernel<'_> {
                 let (head, tail) = self.w.R.split_at_mut(p * ld);
                 let col = &mut tail[..nw];
                 for k in q..p {
-                    reflect(&head[k * ld..k * ld + nw], k, self.w.z[k], col);
+                    let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
+                    reflect(&head[k * ld..k * ld + e], k, self.w.z[k], &mut col[..e]);
                 }
                 let dn = dot(col, col);
                 let zn = dot(&col[p..], &col[p..]);
                 if zn > self.s.dependency_tol * dn {
                     self.w.z[p] = householder_column(col, p);
+                    self.set_reflection_end(p);
                     self.push_member(c, side, 0.0);
                 }
             }
@@ -1493,9 +1619,10 @@ impl Kernel<'_> {
         // h = J' f (slacks have no linear term).
         h[..n].copy_from_slice(&self.f[..n]);
         h[n..].fill(0.0);
-        forward_solve(Li, n, h);
+        j0t_solve(Li, n, self.rev, h);
         for k in 0..q {
-            reflect(&R[k * ld..k * ld + nw], k, tau[k], h);
+            let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
+            reflect(&R[k * ld..k * ld + e], k, tau[k], &mut h[..e]);
         }
         // t = R^-T b.
         let b = &self.w.d[..q];
@@ -1539,11 +1666,13 @@ impl Kernel<'_> {
         }
         rotate_entries(rot, g, true);
         for k in (0..nrefl).rev() {
-            reflect(&R[k * ld..k * ld + nw], k, tau[k], g);
+            let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
+            reflect(&R[k * ld..k * ld + e], k, tau[k], &mut g[..e]);
         }
-        // g = J0^-1 x: [L'x; sqrt(rho) s], whose square is x'H_aug x.
+        // g = J0^-1 x: [L'x; sqrt(rho) s] (U'x with the reversed factor), whose square is
+        // x'H_aug x.
         let quad = dot(g, g);
-        back_solve(Li, n, g);
+        j0_solve(Li, n, self.rev, g);
         for t in n..nw {
             g[t] /= libm::sqrt(self.rho[self.w.coord_row[t]]);
         }
@@ -1623,6 +1752,20 @@ impl Kernel<'_> {
         // L^-1 into Jt, L^-T into Li (for Self::hnorm_row_inv).
         invert_factor(self.w.Li, n, ld, self.w.Jt, self.w.d);
         let Jt = &mut *self.w.Jt;
+        if self.rev {
+            // J0' = P L^-1 P: Jt's leading n x n block turned by half a turn.
+            for i in 0..n / 2 {
+                let (top, bottom) = Jt.split_at_mut((n - 1 - i) * ld);
+                let (a, b) = (&mut top[i * ld..i * ld + n], &mut bottom[..n]);
+                for (x, y) in a.iter_mut().zip(b.iter_mut().rev()) {
+                    core::mem::swap(x, y);
+                }
+            }
+            if n % 2 == 1 {
+                let mid = n / 2;
+                Jt[mid * ld..mid * ld + n].reverse();
+            }
+        }
         for j in 0..n {
             Jt[j * ld + n..j * ld + nw].fill(0.0);
         }
@@ -1632,10 +1775,15 @@ impl Kernel<'_> {
             row[t] = 1.0 / libm::sqrt(self.rho[self.w.coord_row[t]]);
         }
         // Rows k.. of Jt (columns of J) times H_k .. H_{k+3}, four reflections per pass.
+        // Rows of the block past its reflections' ends ([`Self::set_reflection_end`]) stay.
         let mut k = 0;
         while k < q {
             let b = (q - k).min(4);
-            block_reflect(self.w.R, ld, k, b, &self.w.z[k..k + b], Jt, nw, self.w.blk);
+            let end = (k..k + b).fold(k + b, |e, r| {
+                e.max(self.w.fold.get(r).map_or(nw, |&v| v.min(nw)))
+            });
+            let tau = &self.w.z[k..k + b];
+            block_reflect(self.w.R, ld, k, b, tau, Jt, nw, end, self.w.blk);
             k += b;
         }
         // Then the drops' rotations, as [`Self::drop_rotating`] applies them to the rows of Jt.
@@ -2484,10 +2632,15 @@ impl Kernel<'_> {
             self.w.hrow[i] = hinv;
             return hinv;
         }
-        // |L^-1 a|^2 with L^-1 a = sum_k a_k (column k of L^-1), over the support of a.
+        // |L^-1 a|^2 with L^-1 a = sum_k a_k (column k of L^-1), over the support of a
+        // (|L^-1 P a|^2 with the reversed factor).
         let n = self.n;
         let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
-        let mut ss = lower_row_norm(self.w.Li, n, row, &mut self.w.r[..n]);
+        let mut ss = if self.rev {
+            reversed_row_norm(self.w.Li, n, row, &mut self.w.r[..n])
+        } else {
+            lower_row_norm(self.w.Li, n, row, &mut self.w.r[..n])
+        };
         if self.soft(i) {
             ss += 1.0 / self.rho[i];
         }

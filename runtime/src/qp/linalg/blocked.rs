@@ -91,8 +91,9 @@ fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
 dispatch! {
     /// Applies the reflections H_0 .. H_{nref-1} of `V` (module docs; weights `tau`) in turn
     /// to four vectors stored interleaved (as in [`forward_solve_four`], `G` 4 len long):
-    /// g = H_k g, the four at once.
-    fn reflect_four / reflect_four_fused(V: &[f64], ld: usize, nref: usize, tau: &[f64], G: &mut [f64], len: usize) = reflect_four_in;
+    /// g = H_k g, the four at once. v_k is zero from `ends[k]` on (len for k beyond `ends`):
+    /// H_k only touches entries k..ends[k].
+    fn reflect_four / reflect_four_fused(V: &[f64], ld: usize, nref: usize, tau: &[f64], ends: &[usize], G: &mut [f64], len: usize) = reflect_four_in;
 }
 
 #[inline(always)]
@@ -101,6 +102,7 @@ fn reflect_four_in<M: Arith>(
     ld: usize,
     nref: usize,
     tau: &[f64],
+    ends: &[usize],
     G: &mut [f64],
     len: usize,
 ) {
@@ -110,8 +112,9 @@ fn reflect_four_in<M: Arith>(
         if tk == 0.0 {
             continue;
         }
-        let v = &V[k * ld + k + 1..k * ld + len];
-        let (head, tail) = G.split_at_mut(4 * (k + 1));
+        let end = ends.get(k).map_or(len, |&e| e.clamp(k + 1, len));
+        let v = &V[k * ld + k + 1..k * ld + end];
+        let (head, tail) = G[..4 * end].split_at_mut(4 * (k + 1));
         let gk = &mut head[4 * k..];
         // s = g_k + v'g[k+1..] per vector, four partial sums over t.
         let (mut a0, mut a1, mut a2, mut a3) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
@@ -172,11 +175,13 @@ dispatch! {
     /// in turn to the rows k0..len of the row-major `Mt` (row stride `ld`, rows `len` long): as
     /// one block, rows_new = (I - Y T' Y') rows with Y = [v_k0 .. v_{k0+b-1}] and T the
     /// upper triangular factor of H_k0 .. H_{k0+b-1} = I - Y T Y', so every row of Mt is read
-    /// twice and written once per four reflections. `W` (4 len) is scratch.
-    fn block_reflect / block_reflect_fused(V: &[f64], ld: usize, k0: usize, b: usize, tau: &[f64], Mt: &mut [f64], len: usize, W: &mut [f64]) = block_reflect_in;
+    /// twice and written once per four reflections. The four v are zero from `end` on (at most
+    /// len): rows from there are left alone. `W` (4 len) is scratch.
+    fn block_reflect / block_reflect_fused(V: &[f64], ld: usize, k0: usize, b: usize, tau: &[f64], Mt: &mut [f64], len: usize, end: usize, W: &mut [f64]) = block_reflect_in;
 }
 
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn block_reflect_in<M: Arith>(
     V: &[f64],
     ld: usize,
@@ -185,21 +190,24 @@ fn block_reflect_in<M: Arith>(
     tau: &[f64],
     Mt: &mut [f64],
     len: usize,
+    end: usize,
     W: &mut [f64],
 ) {
     let b = b.min(4).min(len.saturating_sub(k0));
     if b == 0 {
         return;
     }
+    // Rows from `end` on have zero coefficients in all four reflections.
+    let rows = end.clamp(k0 + b, len);
     // T: T[i][i] = tau_i, T[..i][i] = -tau_i T[..i][..i] (Y[:, ..i]' v_i).
     let mut T = [[0.0f64; 4]; 4];
     for i in 0..b {
         let ki = k0 + i;
-        let vi = &V[ki * ld + ki + 1..ki * ld + len];
+        let vi = &V[ki * ld + ki + 1..ki * ld + rows];
         let mut y = [0.0f64; 4];
         for (l, yl) in y.iter_mut().enumerate().take(i) {
             let kl = k0 + l;
-            let vl = &V[kl * ld..kl * ld + len];
+            let vl = &V[kl * ld..kl * ld + rows];
             // v_l'v_i = v_l[ki] (v_i[ki] = 1) + the tails.
             *yl = vl[ki] + M::dot(&vl[ki + 1..], vi);
         }
@@ -235,7 +243,7 @@ fn block_reflect_in<M: Arith>(
         let (w2, w3) = w23.split_at_mut(len);
         // W = Y' rows, four rows of Mt per pass, two rows of W at a time.
         let mut j = k0;
-        while j + 4 <= len {
+        while j + 4 <= rows {
             let c = [coef(j), coef(j + 1), coef(j + 2), coef(j + 3)];
             let ci = |i: usize| [c[0][i], c[1][i], c[2][i], c[3][i]];
             let m = |p: usize| &Mt[(j + p) * ld..(j + p) * ld + len];
@@ -253,7 +261,7 @@ fn block_reflect_in<M: Arith>(
             }
             j += 4;
         }
-        while j < len {
+        while j < rows {
             let c = coef(j);
             let mj = &Mt[j * ld..j * ld + len];
             for (w, &cv) in [&mut *w0, &mut *w1, &mut *w2, &mut *w3].into_iter().zip(&c) {
@@ -277,8 +285,8 @@ fn block_reflect_in<M: Arith>(
     let (w0, w1) = w01.split_at(len);
     let (w2, w3) = w23.split_at(len);
     let mut j = k0;
-    while j < len {
-        if j + 1 < len {
+    while j < rows {
+        if j + 1 < rows {
             let (c0, c1) = (coef(j), coef(j + 1));
             let (r0, r1) = Mt[j * ld..(j + 1) * ld + len].split_at_mut(ld);
             let (r0, r1) = (&mut r0[..len], &mut r1[..len]);
@@ -317,17 +325,19 @@ mod tests {
         H
     }
 
-    /// Reflections of 9-long vectors in the deferred layout (rows of V, stride ld).
+    /// Reflections of 9-long vectors in the deferred layout (rows of V, stride ld), v_k zero
+    /// from ends[k] on.
     fn reflections(
         ld: usize,
         len: usize,
         count: usize,
+        ends: &[usize],
     ) -> (std::vec::Vec<f64>, std::vec::Vec<f64>) {
         let mut V = std::vec![0.0; count * ld];
         let mut tau = std::vec![0.0; count];
         for k in 0..count {
             let mut ss = 1.0;
-            for j in k + 1..len {
+            for j in k + 1..ends[k].min(len) {
                 let v = (((k * 5 + j * 13) % 17) as f64 / 17.0 - 0.5) * 0.8;
                 V[k * ld + j] = v;
                 ss += v * v;
@@ -387,61 +397,93 @@ mod tests {
                     assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
                 }
             }
+            // Full reflections, then reflections that end early (v_k zero from ends[k]; the
+            // first block of four ends at 6): the kernels get V with garbage from the end on,
+            // which they must not read.
             let (len, count) = (9, 7);
-            let (V, tau) = reflections(ld, len, count);
-            let mut G = std::vec![0.0; 4 * len];
-            for (i, g) in G.iter_mut().enumerate() {
-                *g = ((i * 11) % 7) as f64 - 3.0;
-            }
-            let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
-            for w in &mut want {
-                for k in 0..count {
-                    reflect_one(&V, ld, k, tau[k], w);
+            for ends in [[len; 7], [2, 4, 5, 6, 8, 9, 9]] {
+                let (V, tau) = reflections(ld, len, count, &ends);
+                let garbage = |from: &dyn Fn(usize) -> usize| {
+                    let mut Vg = V.clone();
+                    for k in 0..count {
+                        Vg[k * ld + from(k)..k * ld + len].fill(7.0);
+                    }
+                    Vg
+                };
+                let Vf = garbage(&|k| ends[k]);
+                let block_end = |k: usize| {
+                    ends[k / 4 * 4..(k / 4 * 4 + 4).min(count)]
+                        .iter()
+                        .copied()
+                        .max()
+                        .unwrap_or(len)
+                };
+                let Vb = garbage(&block_end);
+                let mut G = std::vec![0.0; 4 * len];
+                for (i, g) in G.iter_mut().enumerate() {
+                    *g = ((i * 11) % 7) as f64 - 3.0;
                 }
-            }
-            if plain {
-                reflect_four_in::<Plain>(&V, ld, count, &tau, &mut G, len);
-            } else {
-                reflect_four(&V, ld, count, &tau, &mut G, len);
-            }
-            for (l, w) in want.iter().enumerate() {
-                for (a, b) in lane(&G, l).iter().zip(w) {
-                    assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
-                }
-            }
-            // Blocks of 4 and 3 reflections (one with tau = 0) on the rows of a 9 x 9 matrix.
-            let mut Mt = std::vec![0.0; len * ld];
-            for (i, v) in Mt.iter_mut().enumerate() {
-                *v = ((i * 5) % 9) as f64 - 4.0;
-            }
-            let mut want = Mt.clone();
-            for k in 0..count {
-                // Rows k.. of Mt times H_k: w = rows' v, row_j -= tau v_j w.
-                let mut w = std::vec![0.0; len];
-                for j in k..len {
-                    let vj = if j == k { 1.0 } else { V[k * ld + j] };
-                    for t in 0..len {
-                        w[t] += vj * want[j * ld + t];
+                let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+                for w in &mut want {
+                    for k in 0..count {
+                        reflect_one(&V, ld, k, tau[k], w);
                     }
                 }
-                for j in k..len {
-                    let vj = if j == k { 1.0 } else { V[k * ld + j] };
-                    for t in 0..len {
-                        want[j * ld + t] -= tau[k] * vj * w[t];
-                    }
-                }
-            }
-            let mut W = std::vec![0.0; 4 * len];
-            for k0 in [0, 4] {
-                let b = (count - k0).min(4);
                 if plain {
-                    block_reflect_in::<Plain>(&V, ld, k0, b, &tau[k0..], &mut Mt, len, &mut W);
+                    reflect_four_in::<Plain>(&Vf, ld, count, &tau, &ends, &mut G, len);
                 } else {
-                    block_reflect(&V, ld, k0, b, &tau[k0..], &mut Mt, len, &mut W);
+                    reflect_four(&Vf, ld, count, &tau, &ends, &mut G, len);
                 }
-            }
-            for (a, b) in Mt.iter().zip(&want) {
-                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} {b}");
+                for (l, w) in want.iter().enumerate() {
+                    for (a, b) in lane(&G, l).iter().zip(w) {
+                        assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
+                    }
+                }
+                // Blocks of 4 and 3 reflections (one with tau = 0) on the rows of a 9 x 9 matrix.
+                let mut Mt = std::vec![0.0; len * ld];
+                for (i, v) in Mt.iter_mut().enumerate() {
+                    *v = ((i * 5) % 9) as f64 - 4.0;
+                }
+                let mut want = Mt.clone();
+                for k in 0..count {
+                    // Rows k.. of Mt times H_k: w = rows' v, row_j -= tau v_j w.
+                    let mut w = std::vec![0.0; len];
+                    for j in k..len {
+                        let vj = if j == k { 1.0 } else { V[k * ld + j] };
+                        for t in 0..len {
+                            w[t] += vj * want[j * ld + t];
+                        }
+                    }
+                    for j in k..len {
+                        let vj = if j == k { 1.0 } else { V[k * ld + j] };
+                        for t in 0..len {
+                            want[j * ld + t] -= tau[k] * vj * w[t];
+                        }
+                    }
+                }
+                let mut W = std::vec![0.0; 4 * len];
+                for k0 in [0, 4] {
+                    let b = (count - k0).min(4);
+                    let end = block_end(k0);
+                    if plain {
+                        block_reflect_in::<Plain>(
+                            &Vb,
+                            ld,
+                            k0,
+                            b,
+                            &tau[k0..],
+                            &mut Mt,
+                            len,
+                            end,
+                            &mut W,
+                        );
+                    } else {
+                        block_reflect(&Vb, ld, k0, b, &tau[k0..], &mut Mt, len, end, &mut W);
+                    }
+                }
+                for (a, b) in Mt.iter().zip(&want) {
+                    assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} {b}");
+                }
             }
         }
     }

@@ -50,6 +50,46 @@ fn lower_row_norm_in<M: Arith>(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -
 }
 
 dispatch! {
+    /// |L^-1 P a|^2 for a row a (at most n long) with P the reversal of the n coordinates (the
+    /// factor of the reversed Hessian, whose triangular solves run on P a), L^-T in `Li` as in
+    /// [`lower_row_norm`]: y = sum_k a_k Li[n-1-k][n-1-k..] into `y` (n long). A row supported
+    /// on its first s entries costs s^2/2, against about n s for [`lower_row_norm`].
+    fn reversed_row_norm / reversed_row_norm_fused(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -> f64 = reversed_row_norm_in;
+}
+
+#[inline(always)]
+fn reversed_row_norm_in<M: Arith>(Li: &[f64], n: usize, a: &[f64], y: &mut [f64]) -> f64 {
+    let a = &a[..a.len().min(n)];
+    let lo = n - a.len();
+    let y = &mut y[lo..n];
+    y.fill(0.0);
+    let quads = a.len() / 4;
+    for b in 0..quads {
+        let k = 4 * b;
+        let c = [a[k], a[k + 1], a[k + 2], a[k + 3]];
+        if c == [0.0; 4] {
+            continue;
+        }
+        // Rows n-1-k .. n-4-k of Li from column j = n-4-k (zero before each row's diagonal).
+        let j = n - 4 - k;
+        let row = |p: usize| &Li[(n - 1 - k - p) * n + j..(n - k - p) * n];
+        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+        let o = &mut y[j - lo..];
+        for t in 0..o.len() {
+            o[t] = M::add4(o[t], c, [r0[t], r1[t], r2[t], r3[t]]);
+        }
+    }
+    for (k, &ak) in a.iter().enumerate().skip(4 * quads) {
+        if ak == 0.0 {
+            continue;
+        }
+        let j = n - 1 - k;
+        M::axpy(ak, &Li[j * n + j..(j + 1) * n], &mut y[j - lo..]);
+    }
+    M::dot(y, y)
+}
+
+dispatch! {
     /// |Da|^2 = sum_k (a_k d_k)^2 for a row a and a scaling d at least as long (the lower
     /// bound on a row's H^-1 length in pricing); four accumulators, summed as
     /// (s0 + s2) + (s1 + s3), then the tail.
@@ -397,6 +437,32 @@ mod tests {
             .collect();
         let a: std::vec::Vec<f64> = (0..9).map(|i| ((i * 3) % 4) as f64 - 1.5).collect();
         check_row_norm(&Li, n, &a, "dense");
+        // The reversed kernel against lower_row_norm of the reversed row padded to n, at
+        // lengths with every remainder of four, with a zero block of four.
+        for len in [0, 1, 3, 4, 6, 9, 11] {
+            let mut a: std::vec::Vec<f64> = (0..len).map(|i| ((i * 5) % 7) as f64 - 3.0).collect();
+            if len >= 8 {
+                a[4..8].fill(0.0);
+            }
+            let mut pa = std::vec![0.0; n];
+            for (k, &ak) in a.iter().enumerate() {
+                pa[n - 1 - k] = ak;
+            }
+            let mut tmp = std::vec![1.0; n];
+            let want = lower_row_norm_in::<Plain>(&Li, n, &pa, &mut tmp);
+            for plain in [true, false] {
+                let mut tmp = std::vec![1.0; n];
+                let got = if plain {
+                    reversed_row_norm_in::<Plain>(&Li, n, &a, &mut tmp)
+                } else {
+                    reversed_row_norm(&Li, n, &a, &mut tmp)
+                };
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.max(1e-300),
+                    "{len} {plain}: {got} {want}"
+                );
+            }
+        }
     }
 
     /// |a' L^-1|^2 by [`lower_row_norm`] and its plain copy against the plain sum, L^-1 given
