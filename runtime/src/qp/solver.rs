@@ -674,11 +674,22 @@ fn j0_solve(Li: &[f64], n: usize, rev: bool, y: &mut [f64]) {
 
 /// Reverses the order of the first n entries of four interleaved vectors (`G[4 t + l]`).
 fn reverse_four(G: &mut [f64], n: usize) {
-    for t in 0..n / 2 {
-        let u = n - 1 - t;
-        for l in 0..4 {
-            G.swap(4 * t + l, 4 * u + l);
-        }
+    let (lo, hi) = G[..4 * n].split_at_mut(4 * (n / 2));
+    let hi = &mut hi[4 * (n % 2)..];
+    for (a, b) in lo.chunks_exact_mut(4).zip(hi.chunks_exact_mut(4).rev()) {
+        a.swap_with_slice(b);
+    }
+}
+
+/// sqrt(a^2 + b^2) of a Givens rotation: the plain formula while the sum of squares is
+/// far from overflow and underflow, else [`libm::hypot`] (several times slower).
+#[inline]
+fn givens_norm(a: f64, b: f64) -> f64 {
+    let ss = a * a + b * b;
+    if ss > 1e-280 && ss < 1e280 {
+        libm::sqrt(ss)
+    } else {
+        libm::hypot(a, b)
     }
 }
 
@@ -1541,22 +1552,30 @@ impl Kernel<'_> {
             // stays so): L^-1 and the reflections so far applied to all four at once; a soft
             // member's slack entry -s / sqrt(rho) at its coordinate, which no reflection so far
             // touches.
+            // With the reversed factor the x part is written reversed (P n_c) for the solve.
             let G = &mut self.w.blk[..4 * nw];
             G.fill(0.0);
+            let rev = self.rev;
             for (r, &(c, side)) in group[..g].iter().enumerate() {
                 let s = f64::from(side);
                 if c < n {
-                    G[4 * c + r] = s;
+                    G[4 * if rev { n - 1 - c } else { c } + r] = s;
                 } else {
                     let i = c - n;
                     let row = &self.A[i * n..i * n + self.row_len[i].min(n)];
-                    for (gt, a) in G.chunks_exact_mut(4).zip(row) {
-                        gt[r] = s * a;
+                    let x = G[..4 * n].chunks_exact_mut(4);
+                    if rev {
+                        for (gt, a) in x.rev().zip(row) {
+                            gt[r] = s * a;
+                        }
+                    } else {
+                        for (gt, a) in x.zip(row) {
+                            gt[r] = s * a;
+                        }
                     }
                 }
             }
-            if self.rev {
-                reverse_four(G, n);
+            if rev {
                 forward_solve_four(self.w.Li, n, G);
                 reverse_four(G, n);
             } else {
@@ -1860,7 +1879,7 @@ impl Kernel<'_> {
                 self.w.hlow[r] = 0.0;
                 continue;
             }
-            let hy = libm::hypot(a, b);
+            let hy = givens_norm(a, b);
             let (cs, sn) = (a / hy, b / hy);
             self.w.rinv[r] = cs;
             self.w.hlow[r] = sn;
