@@ -557,7 +557,8 @@ struct Kernel<'a> {
     /// The warm start was abandoned for a cold one.
     restarted: bool,
     /// The starting working set is being built without J ([`Self::add_deferred`]): Li holds
-    /// L', R's columns hold the Householder vectors below their diagonal and z their weights.
+    /// L' (of the reversed Hessian with `rev`), R's columns hold the Householder vectors
+    /// below their diagonal and z their weights.
     deferred: bool,
     /// Li holds the factor of the reversed Hessian P H P = L L' (P reverses x's coordinates):
     /// J0 = P L^-T P = U^-T with U = P L P upper triangular, H = U U'. A row supported on its
@@ -1151,8 +1152,9 @@ impl Kernel<'_> {
     /// multipliers dropped. With `fold`, the soft warm members are folded into the Hessian
     /// instead ([`Self::fold_warm`]) unless the folded Hessian does not factorize.
     ///
-    /// Without folded rows a warm set is first built without J ([`Self::add_deferred`]) and
-    /// its negative multipliers are dropped in the rounds of
+    /// Without folded rows a warm set is first built without J ([`Self::add_deferred`]), from
+    /// the factor of the reversed Hessian with its members ordered by support
+    /// ([`Self::rev`]), and its negative multipliers are dropped in the rounds of
     /// [`Self::drop_negative_multipliers`], still without J ([`Self::drop_round_deferred`]:
     /// R is retriangulated, the rotations are recorded for J). If then no constraint is
     /// violated and the set keeps enough of its members, it is the solution (returns true:
@@ -1752,7 +1754,9 @@ impl Kernel<'_> {
     }
 
     /// Forms J = J0 H_0 .. H_{q-1} and L^-T (in Li) of a deferred start: from here on the
-    /// solve runs as from an explicit start.
+    /// solve runs as from an explicit start. With the reversed factor ([`Self::rev`]) J0' is
+    /// L^-1 turned by half a turn, and each block of reflections touches only the rows of J'
+    /// up to its reflections' ends.
     ///
     /// Iterating on the implicit J instead does not pay: a pass of L and the stored
     /// reflections and rotations (d = J'n, or z = J2 d2 backward) costs 1/26 of forming J
