@@ -1211,7 +1211,8 @@ impl Kernel<'_> {
             // members' columns), else (or if that fails) H as it is.
             let blockable = q_warm > 0 && self.blockable(q_warm);
             let defer = blockable || (q_warm > 0 && 4 * q_warm <= n);
-            if defer {
+            if defer && self.reversal_pays(q_warm) {
+                // Hr[i][j] = H[n-1-j][n-1-i] (lower triangles).
                 let Hr = &mut self.w.R[..n * n];
                 for a in 0..n {
                     for (b, &h) in self.H[a * n..a * n + a + 1].iter().enumerate() {
@@ -1393,21 +1394,24 @@ impl Kernel<'_> {
         }
     }
 
-    /// Orders the warm list by where each member's J0'n_c ends with the reversed factor
-    /// ([`Self::rev`]): a bound c at c + 1, a hard row after its last nonzero entry, soft rows
-    /// (their slack coordinate lies beyond x) last. Members that end early then come first
-    /// and their reflections stay short. The keys wait in `fold` (free until the start's
-    /// reflections, [`Self::set_reflection_end`]); a list longer than fold stays as it is.
-    /// A stable insertion sort: the next tick's list, this one's working set, is nearly
-    /// sorted.
-    fn sort_warm(&mut self, q_warm: usize) {
+    /// Where each warm member's J0'n_c would end with the reversed factor ([`Self::rev`]),
+    /// into `fold[..q_warm]` (free until the start's reflections,
+    /// [`Self::set_reflection_end`]): a bound c at c + 1, a hard row after its last nonzero
+    /// entry, soft rows (their slack coordinate lies beyond x) past n. True if the reversal
+    /// pays: the multiply-adds it saves, estimated as sum (n - s)(n + s) / 2 (the triangular
+    /// solve) + (n - s) q (the member's reflection on the later ones) over the members'
+    /// ends s, are at least 2 n^2 (the reversed copy of H costs a few instructions per entry
+    /// of its triangle). A few members, or rows without zeros at their ends, keep H as it
+    /// is. False if the list is longer than fold.
+    fn reversal_pays(&mut self, q_warm: usize) -> bool {
         let (n, m) = (self.n, self.m);
         if q_warm > self.w.fold.len() {
-            return;
+            return false;
         }
+        let mut saved = 0.0;
         for k in 0..q_warm {
             let c = self.w.warm_id[k];
-            self.w.fold[k] = if c < n {
+            let end = if c < n {
                 c + 1
             } else if c < n + m {
                 let i = c - n;
@@ -1420,7 +1424,20 @@ impl Kernel<'_> {
             } else {
                 n + 2
             };
+            self.w.fold[k] = end;
+            if end <= n {
+                let (gap, s) = ((n - end) as f64, end as f64);
+                saved += gap * (0.5 * (n as f64 + s) + q_warm as f64);
+            }
         }
+        saved >= 2.0 * (n * n) as f64
+    }
+
+    /// Orders the warm list by the ends of [`Self::reversal_pays`] (in `fold`), for the
+    /// reversed factor ([`Self::rev`]): members that end early come first and their
+    /// reflections stay short. A stable insertion sort: the next tick's list, this one's
+    /// working set, is nearly sorted.
+    fn sort_warm(&mut self, q_warm: usize) {
         let w = &mut self.w;
         for k in 1..q_warm {
             let (c, side, key) = (w.warm_id[k], w.warm_side[k], w.fold[k]);
