@@ -153,13 +153,19 @@ pub(super) fn dot4_lanes<M: Arith, const L: usize>(r: [&[f64]; 4], x: &[f64]) ->
         }
     }
     let h = L / 2;
-    let mut out = s.map(|v| {
-        let mut t = v[0] + v[h];
+    // An optimization barrier, not a benchmark trick: written as `s.map(..)` the sum was
+    // outlined as a baseline-x86 function called once per four rows (14 % of an n 24 cold
+    // solve); inlined without the barrier, LLVM interleaved it with the loop above, which
+    // made n 60 and 120 cold solves 2-3 % slower. Same sums in the same order either way.
+    let s = core::hint::black_box(s);
+    let mut out = [0.0f64; 4];
+    for r in 0..4 {
+        let mut t = s[r][0] + s[r][h];
         for i in 1..h {
-            t += v[i] + v[i + h];
+            t += s[r][i] + s[r][i + h];
         }
-        t
-    });
+        out[r] = t;
+    }
     for k in len - len % L..len {
         let xk = x[k];
         out[0] = M::madd(r0[k], xk, out[0]);
