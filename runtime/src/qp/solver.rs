@@ -1594,11 +1594,9 @@ impl Kernel<'_> {
                     }
                 }
             }
+            forward_solve_four(self.w.Li, n, G);
             if rev {
-                forward_solve_four(self.w.Li, n, G);
                 reverse_four(G, n);
-            } else {
-                forward_solve_four(self.w.Li, n, G);
             }
             for (r, &(c, side)) in group[..g].iter().enumerate() {
                 if c >= n && self.w.slot[c - n] != NONE {
