@@ -296,11 +296,7 @@ fn large_warm_sets_are_built_blocked_and_match_cold() {
                 solver
                     .load(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u)
                     .unwrap();
-                solver.set_working_set(&warm);
-                let st = solver.solve_warm();
-                assert!(solver.warm_blocked(), "{label}");
-                check_against_cold(&p, &solver, st, &label);
-                warm = solver.working_set().collect();
+                warm = blocked_warm_tick(&mut solver, &p, &warm, &label);
                 ticks += 1;
             }
         }
@@ -350,16 +346,27 @@ fn staircase_warm_sets_are_built_from_short_reflections_and_match_cold() {
                 if given {
                     solver.data_mut().row_len.copy_from_slice(&support);
                 }
-                solver.set_working_set(&warm);
-                let st = solver.solve_warm();
-                assert!(solver.warm_blocked(), "{label}");
-                check_against_cold(&p, &solver, st, &label);
-                warm = solver.working_set().collect();
+                warm = blocked_warm_tick(&mut solver, &p, &warm, &label);
                 ticks += 1;
             }
         }
     }
     assert_eq!(ticks, 18);
+}
+
+/// One warm tick of the blocked start from `warm` on p, checked against the cold solve;
+/// the solver's new working set.
+fn blocked_warm_tick(
+    solver: &mut mpc_runtime::qp::QpSolver<mpc_runtime::qp::VecStorage>,
+    p: &Problem,
+    warm: &[Active],
+    label: &str,
+) -> Vec<Active> {
+    solver.set_working_set(warm);
+    let st = solver.solve_warm();
+    assert!(solver.warm_blocked(), "{label}");
+    check_against_cold(p, solver, st, label);
+    solver.working_set().collect()
 }
 
 /// The solver's answer on p against a cold solve, the KKT residual and clarabel's objective.
