@@ -4,7 +4,8 @@
 use crate::qp_common;
 
 use mpc_runtime::qp::{
-    ArrayStorage, HARD, InputError, QpSolver, Settings, SetupError, Status, VecStorage,
+    Active, ArrayStorage, Constraint, HARD, InputError, QpSolver, Settings, SetupError, Side,
+    Status, VecStorage,
 };
 use qp_common::*;
 use rand::RngExt;
@@ -749,4 +750,62 @@ fn soft_warm_sets_are_built_blocked_and_match_cold() {
         unblocked > 5,
         "unblocked small-capacity starts: {unblocked}"
     );
+}
+
+/// A soft warm member that leaves a deferred start with its slack coordinate (a negative
+/// multiplier) and is violated at the start's x must not let the start be accepted: H = I
+/// on x in R^8, x* = (-0.5, 2, 0, ..) without rows; soft rows x0 >= 0 and x1 - x0 >= 0
+/// held at x = 0 have multipliers about -1.5 and -2 and both leave in one round, but x*
+/// violates x0 >= 0 by 0.5; hard rows x2 >= 1, x3 >= 1 stay (half the set is kept).
+#[test]
+fn a_dropped_soft_member_violated_at_the_start_is_added_back() {
+    let n = 8;
+    let mut H = vec![0.0; n * n];
+    for i in 0..n {
+        H[i * n + i] = 1.0;
+    }
+    let mut f = vec![0.0; n];
+    f[0] = 0.5;
+    f[1] = -2.0;
+    let mut p = Problem {
+        n,
+        m: 0,
+        H,
+        f,
+        lb: vec![f64::NEG_INFINITY; n],
+        ub: vec![f64::INFINITY; n],
+        A: vec![],
+        l: vec![],
+        u: vec![],
+    };
+    let row = |e: &[(usize, f64)]| {
+        let mut a = vec![0.0; n];
+        for &(j, v) in e {
+            a[j] = v;
+        }
+        a
+    };
+    p.push_row(&row(&[(0, 1.0)]), 0.0, f64::INFINITY);
+    p.push_row(&row(&[(0, -1.0), (1, 1.0)]), 0.0, f64::INFINITY);
+    p.push_row(&row(&[(2, 1.0)]), 1.0, f64::INFINITY);
+    p.push_row(&row(&[(3, 1.0)]), 1.0, f64::INFINITY);
+    let sp = Soft {
+        p,
+        rho: vec![1e6, 1e6, HARD, HARD],
+    };
+    let w = n + 4;
+    let mut qp = sp.native(w);
+    let set: Vec<Active> = (0..4)
+        .map(|i| Active {
+            constraint: Constraint::Row(i),
+            side: Side::Lower,
+        })
+        .collect();
+    assert_eq!(qp.set_working_set(&set), 4);
+    assert_eq!(qp.solve_warm(), Status::Solved);
+    assert!(qp.warm_blocked() && !qp.warm_restarted());
+    // x0 >= 0 is met to its slack (rho 1e6: s about -5e-7), so the start was not accepted.
+    assert!(qp.iterations() > 0, "iterations {}", qp.iterations());
+    assert!(qp.x()[0] - qp.slacks()[0] >= -1e-12, "x0 {}", qp.x()[0]);
+    matches_cold(&qp, &sp, w, &[0.0; 8], 0);
 }

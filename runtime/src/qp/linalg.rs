@@ -1398,6 +1398,12 @@ mod tests {
 mod blocked;
 pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};
 
+// The branch-free scans of validation and of the violation check (a separate file, as above).
+mod checks;
+pub(crate) use checks::{
+    bounds_violated, lower_finite, row_norms, rows_violated, sides_scan, violates,
+};
+
 // Fused copies of the iteration's vector kernels (a separate file, as above).
 mod vector;
 pub(crate) use vector::{

@@ -12,10 +12,11 @@
 //! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{
-    Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
-    combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
-    lower_row_norm, reflect_four, reversed_row_norm, rotate, row_products, row_squares, row_values,
-    rows_times, scaled_square, two_rows, working_set_solve,
+    Factor, axpy, back_solve, back_substitute, block_reflect, bounds_violated, cholesky,
+    cholesky_inverse, combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows,
+    invert_factor, lower_finite, lower_row_norm, reflect_four, reversed_row_norm, rotate,
+    row_norms, row_products, row_squares, row_values, rows_times, rows_violated, scaled_square,
+    sides_scan, two_rows, violates, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{
@@ -913,33 +914,29 @@ impl Kernel<'_> {
     }
 
     /// Validates data and computes row norms (of the augmented normal [a_i; -1] for a soft
-    /// row); returns an infeasible zero hard row if any.
+    /// row); returns an infeasible zero hard row if any. Each check is one branch-free pass
+    /// ([`lower_finite`], [`sides_scan`], [`row_norms`]) and only a failed one looks for its
+    /// culprit, in the order of the per-entry checks (H and f by row, the sides, then rows).
     fn validate(&mut self) -> Result<Option<Active>, Status> {
         let n = self.n;
-        for i in 0..n {
-            let row = &self.H[i * n..i * n + i + 1];
-            if !all_finite(row)
-                && let Some(j) = row.iter().position(|v| !finite(*v))
-            {
-                return Err(Status::InvalidInput(InputError::NonFiniteHessian {
-                    row: i,
-                    col: j,
-                }));
-            }
-            if !finite(self.f[i]) {
-                return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
+        if !(lower_finite(self.H, n) && all_finite(self.f)) {
+            for i in 0..n {
+                let row = &self.H[i * n..i * n + i + 1];
+                if let Some(j) = row.iter().position(|v| !finite(*v)) {
+                    return Err(Status::InvalidInput(InputError::NonFiniteHessian {
+                        row: i,
+                        col: j,
+                    }));
+                }
+                if !finite(self.f[i]) {
+                    return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
+                }
             }
         }
-        // One pass that finds nothing wrong in the usual case, then the culprit if any.
-        let sides_ok = |lo: &[f64], hi: &[f64]| {
-            lo.iter().zip(hi).fold(true, |ok, (&l, &h)| {
-                ok & (l <= h) & (l < INFINITY) & (h > -INFINITY)
-            })
-        };
-        let any_equal =
-            |lo: &[f64], hi: &[f64]| lo.iter().zip(hi).fold(false, |eq, (&l, &h)| eq | (l == h));
-        self.equality_free = !(any_equal(self.lb, self.ub) || any_equal(self.l, self.u));
-        if !(sides_ok(self.lb, self.ub) && sides_ok(self.l, self.u)) {
+        let (bounds_ok, bound_eq) = sides_scan(self.lb, self.ub);
+        let (rows_ok, row_eq) = sides_scan(self.l, self.u);
+        self.equality_free = !(bound_eq || row_eq);
+        if !(bounds_ok && rows_ok) {
             for c in 0..n + self.m {
                 let (lo, hi) = self.sides(c);
                 if lo.is_nan() || hi.is_nan() {
@@ -954,12 +951,45 @@ impl Kernel<'_> {
                 }
             }
         }
-        let mut zero_row = None;
         // |a_i|^2 of every row into rnorm first (one kernel call, unless the caller gave
-        // them), then the checks row by row.
+        // them), then their lengths in place if every penalty and square passes.
         if !self.given_squares {
             row_squares(self.A, n, self.row_len, self.w.rnorm);
         }
+        match row_norms(self.w.rnorm, self.rho) {
+            Some(false) => Ok(None),
+            Some(true) => Ok(self.zero_row()),
+            None => self.validate_rows(),
+        }
+    }
+
+    /// The first zero hard row (length 0 in rnorm) whose sides exclude 0, if any.
+    fn zero_row(&self) -> Option<Active> {
+        let tol = self.s.primal_tol;
+        (0..self.m).find_map(|i| {
+            if self.w.rnorm[i] != 0.0 {
+                None
+            } else if self.l[i] > tol {
+                Some(Active {
+                    constraint: Constraint::Row(i),
+                    side: Side::Lower,
+                })
+            } else if self.u[i] < -tol {
+                Some(Active {
+                    constraint: Constraint::Row(i),
+                    side: Side::Upper,
+                })
+            } else {
+                None
+            }
+        })
+    }
+
+    /// [`Self::validate`]'s row checks one row at a time, with |a_i|^2 in rnorm: when a
+    /// penalty is not a number > 0 or a square is not below 1e38 (an entry may be beyond
+    /// 1e19), the first such row is found and its culprit, if any, reported.
+    fn validate_rows(&mut self) -> Result<Option<Active>, Status> {
+        let mut zero_row = None;
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
@@ -1716,23 +1746,15 @@ impl Kernel<'_> {
     }
 
     /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
-    /// x is finite.
+    /// x is finite: branch-free passes over the bounds and the rows ([`bounds_violated`],
+    /// [`rows_violated`]), then the rows with a slack coordinate (their value is a'x - s).
     fn violation_free(&mut self) -> bool {
-        let (n, tol) = (self.n, self.s.primal_tol);
-        for i in 0..n {
-            let v = self.w.x[i];
-            if !v.is_finite() {
-                return false;
-            }
-            if self.w.bstate[i] != 0 {
-                continue;
-            }
-            let (lo, hi) = (self.lb[i], self.ub[i]);
-            if (finite(lo) && lo - v > tol * lo.abs().max(1.0))
-                || (finite(hi) && v - hi > tol * hi.abs().max(1.0))
-            {
-                return false;
-            }
+        let (n, nw, tol) = (self.n, self.nw, self.s.primal_tol);
+        let x = &self.w.x[..nw];
+        if !x.iter().fold(true, |ok, v| ok & v.is_finite())
+            || bounds_violated(&x[..n], self.lb, self.ub, self.w.bstate, tol)
+        {
+            return false;
         }
         // a_i'x of every row into y (written only by finish_duals later): the caller's
         // products if it gave them, else one pass over A.
@@ -1743,29 +1765,16 @@ impl Kernel<'_> {
                 self.products = true;
             }
         }
-        for i in 0..self.m {
-            let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
-            if self.w.rstate[i] != 0 || nrm == 0.0 {
-                continue;
-            }
-            let (flo, fhi) = (finite(lo), finite(hi));
-            if !(flo || fhi) {
-                continue;
-            }
-            let t = self.w.slot[i];
-            let v = if t == NONE {
-                self.w.y[i]
-            } else {
-                self.w.y[i] - self.w.x[t]
-            };
-            if !v.is_finite()
-                || (flo && lo - v > tol * nrm.max(lo.abs()))
-                || (fhi && v - hi > tol * nrm.max(hi.abs()))
-            {
-                return false;
-            }
+        let w = &self.w;
+        if rows_violated(w.y, w.rnorm, self.l, self.u, w.rstate, w.slot, tol) {
+            return false;
         }
-        self.w.x[n..self.nw].iter().all(|v| v.is_finite())
+        !w.coord_row[n..nw].iter().enumerate().any(|(k, &i)| {
+            let nrm = w.rnorm[i];
+            w.rstate[i] == 0
+                && nrm != 0.0
+                && violates(w.y[i] - w.x[n + k], nrm, self.l[i], self.u[i], tol)
+        })
     }
 
     /// Forms J = J0 H_0 .. H_{q-1} and L^-T (in Li) of a deferred start: from here on the
