@@ -248,11 +248,27 @@ pub(crate) fn cholesky_inverse(
     factor
 }
 
+/// H + shift I = LL': L' into `U` (n x n row-major upper triangle, with the reciprocals
+/// 1/L_jj on its diagonal: the solves multiply; below the diagonal U is neither written nor
+/// read), reading the lower triangle of H.
+pub(crate) fn cholesky(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
+    cholesky_checked(H, shift, n, U, pivot_tol).0
+}
+
 dispatch! {
-    /// H + shift I = LL': L' into `U` (n x n row-major upper triangle, with the reciprocals
-    /// 1/L_jj on its diagonal: the solves multiply; below the diagonal U is neither written
-    /// nor read), reading the lower triangle of H.
-    fn cholesky / cholesky_fused(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor = cholesky_in;
+    /// [`cholesky`], and whether every entry of H it read is finite in the sense of
+    /// [`crate::qp::INFINITY`] (false for NaN): with [`Factor::Ok`], every entry of H's lower
+    /// triangle was read once, so the solver needs no separate pass to validate H (after a
+    /// failed pivot the entries beyond it were not read).
+    fn cholesky_checked / cholesky_checked_fused(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> (Factor, bool) = cholesky_in;
+}
+
+/// Some entry of the block is not finite in the sense of [`crate::qp::INFINITY`] (NaN
+/// included): the check of [`cholesky_checked`], branch-free.
+#[inline(always)]
+fn any_beyond<const L: usize>(h: &[f64; L]) -> bool {
+    h.iter()
+        .fold(false, |bad, v| bad | !(v.abs() < crate::qp::INFINITY))
 }
 
 dispatch! {
@@ -331,6 +347,7 @@ fn sub_block<M: Arith, const R: usize, const C: usize>(
     acc: &[[f64; C]; R],
     x: &mut [[f64; C]; R],
     from: usize,
+    bad: &mut bool,
 ) {
     let mut c = from;
     if R == 4 {
@@ -340,6 +357,7 @@ fn sub_block<M: Arith, const R: usize, const C: usize>(
                     Some(h) => *h,
                     None => [0.0; 4],
                 });
+            *bad |= any_beyond(h.as_flattened().first_chunk::<16>().unwrap_or(&[0.0; 16]));
             let a: [[f64; 4]; 4] =
                 core::array::from_fn(|r| core::array::from_fn(|i| acc[r][c + i]));
             let v = M::sub_transposed(h, a);
@@ -353,6 +371,7 @@ fn sub_block<M: Arith, const R: usize, const C: usize>(
         let h = &H[(j + c) * n + k..(j + c) * n + k + R];
         for r in 0..R {
             x[r][c] = h[r] - acc[r][c];
+            *bad |= !(h[r].abs() < crate::qp::INFINITY);
         }
         c += 1;
     }
@@ -369,10 +388,11 @@ fn solve_tile<M: Arith, const R: usize, const C: usize>(
     k: usize,
     j: usize,
     d: &[[f64; R]; R],
+    bad: &mut bool,
 ) {
     let acc = tile::<M, R, C>(U, n, k, U, n, j, 0, k);
     let mut x = [[0.0f64; C]; R];
-    sub_block::<M, R, C>(H, n, k, j, &acc, &mut x, 0);
+    sub_block::<M, R, C>(H, n, k, j, &acc, &mut x, 0, bad);
     for r in 0..R {
         for q in 0..r {
             for c in 0..C {
@@ -429,6 +449,7 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     n: usize,
     k: usize,
     pivot_tol: f64,
+    bad: &mut bool,
 ) -> Result<[[f64; R]; R], Factor> {
     let acc = tile::<M, R, C>(U, n, k, U, n, k, 0, k);
     // The entries below the diagonal are not needed, which leaves LLVM a ragged set of
@@ -441,9 +462,10 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
         for r in 0..=c {
             let v = if r == c { h[r] + shift } else { h[r] };
             x[r][c] = v - acc[r][c];
+            *bad |= !(h[r].abs() < crate::qp::INFINITY);
         }
     }
-    sub_block::<M, R, C>(H, n, k, k, &acc, &mut x, R);
+    sub_block::<M, R, C>(H, n, k, k, &acc, &mut x, R, bad);
     let mut d = [[0.0f64; R]; R];
     for p in 0..R {
         let (above, rest) = x.split_at_mut(p);
@@ -503,17 +525,21 @@ fn factor_rows<M: Arith, const R: usize>(
     n: usize,
     k: usize,
     pivot_tol: f64,
+    bad: &mut bool,
 ) -> Factor {
     // The first tile: 12, 8 or 4 columns (R in the last block when fewer than 4 are left).
     let cols = n - k;
     let head = if M::WIDE && cols >= 12 {
-        (12, factor_head::<M, R, 12>(H, shift, U, n, k, pivot_tol))
+        (
+            12,
+            factor_head::<M, R, 12>(H, shift, U, n, k, pivot_tol, bad),
+        )
     } else if M::WIDE && cols >= 8 {
-        (8, factor_head::<M, R, 8>(H, shift, U, n, k, pivot_tol))
+        (8, factor_head::<M, R, 8>(H, shift, U, n, k, pivot_tol, bad))
     } else if cols >= 4 {
-        (4, factor_head::<M, R, 4>(H, shift, U, n, k, pivot_tol))
+        (4, factor_head::<M, R, 4>(H, shift, U, n, k, pivot_tol, bad))
     } else {
-        (R, factor_head::<M, R, R>(H, shift, U, n, k, pivot_tol))
+        (R, factor_head::<M, R, R>(H, shift, U, n, k, pivot_tol, bad))
     };
     let (mut j, d) = match head {
         (c, Ok(d)) => (k + c, d),
@@ -521,20 +547,20 @@ fn factor_rows<M: Arith, const R: usize>(
     };
     if M::WIDE {
         while j + 12 <= n {
-            solve_tile::<M, R, 12>(H, U, n, k, j, &d);
+            solve_tile::<M, R, 12>(H, U, n, k, j, &d, bad);
             j += 12;
         }
         while j + 8 <= n {
-            solve_tile::<M, R, 8>(H, U, n, k, j, &d);
+            solve_tile::<M, R, 8>(H, U, n, k, j, &d, bad);
             j += 8;
         }
     }
     while j + 4 <= n {
-        solve_tile::<M, R, 4>(H, U, n, k, j, &d);
+        solve_tile::<M, R, 4>(H, U, n, k, j, &d, bad);
         j += 4;
     }
     while j < n {
-        solve_tile::<M, R, 1>(H, U, n, k, j, &d);
+        solve_tile::<M, R, 1>(H, U, n, k, j, &d, bad);
         j += 1;
     }
     Factor::Ok
@@ -542,22 +568,29 @@ fn factor_rows<M: Arith, const R: usize>(
 
 /// The body of [`cholesky`].
 #[inline(always)]
-fn cholesky_in<M: Arith>(H: &[f64], shift: f64, n: usize, U: &mut [f64], pivot_tol: f64) -> Factor {
+fn cholesky_in<M: Arith>(
+    H: &[f64],
+    shift: f64,
+    n: usize,
+    U: &mut [f64],
+    pivot_tol: f64,
+) -> (Factor, bool) {
     // Left-looking Cholesky by blocks of rows of U = L' (row-major upper triangle; below
     // its diagonal U is neither written nor read): rows K = k..k+kb are set to
     // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
     // (an entry is loaded and stored once for all the rows above it, not once per panel),
     // the diagonal block is factored, and each tile is solved with it before it is stored.
     let mut k = 0;
+    let mut bad = false;
     while k < n {
         let kb = (n - k).min(BLOCK);
-        let f = by_rows!(kb, factor_rows::<M>(H, shift, U, n, k, pivot_tol));
+        let f = by_rows!(kb, factor_rows::<M>(H, shift, U, n, k, pivot_tol, &mut bad));
         if f != Factor::Ok {
-            return f;
+            return (f, !bad);
         }
         k += kb;
     }
-    Factor::Ok
+    (Factor::Ok, !bad)
 }
 
 /// Rows i0..i0+R of L^-1 into `out` (rows ..i0 done) from L' in U: T = L[I][..i0]
@@ -1043,7 +1076,7 @@ mod tests {
                 std::vec![0.0; n],
             );
             let factor = if plain {
-                cholesky_in::<Plain>(&H, 0.0, n, &mut U, 1e-14)
+                cholesky_in::<Plain>(&H, 0.0, n, &mut U, 1e-14).0
             } else {
                 cholesky(&H, 0.0, n, &mut U, 1e-14)
             };
@@ -1127,9 +1160,56 @@ mod tests {
 
     fn factor_with(plain: bool, H: &[f64], shift: f64, n: usize, U: &mut [f64]) -> Factor {
         if plain {
-            cholesky_in::<Plain>(H, shift, n, U, 1e-14)
+            cholesky_in::<Plain>(H, shift, n, U, 1e-14).0
         } else {
             cholesky(H, shift, n, U, 1e-14)
+        }
+    }
+
+    /// The finiteness flag of [`cholesky_checked`]: every lower entry of a diagonally dominant
+    /// H (n = 1..=14: every tile shape of both copies) replaced in turn by a value at or beyond
+    /// INFINITY (or NaN) is reported, factored or not; a diagonal entry of 1e21 (or an
+    /// off-diagonal one of 2e20 next to such diagonals) still factors, and is reported.
+    /// Untouched, the flag holds.
+    #[test]
+    fn the_factorization_reports_entries_beyond_infinity() {
+        for n in 1..=14 {
+            let mut H = std::vec![f64::NAN; n * n];
+            for i in 0..n {
+                for j in 0..i {
+                    H[i * n + j] = 0.1 / (1 + i + j) as f64;
+                }
+                H[i * n + i] = 2.0 + i as f64;
+            }
+            let mut U = std::vec![0.0; n * n];
+            for plain in [false, true] {
+                let run = |H: &[f64], U: &mut [f64]| {
+                    if plain {
+                        cholesky_in::<Plain>(H, 0.0, n, U, 1e-14)
+                    } else {
+                        cholesky_checked(H, 0.0, n, U, 1e-14)
+                    }
+                };
+                assert_eq!(run(&H, &mut U), (Factor::Ok, true), "n {n}");
+                for i in 0..n {
+                    for j in 0..=i {
+                        for v in [f64::NAN, f64::INFINITY, -1e20, 1e21] {
+                            let mut G = H.clone();
+                            G[i * n + j] = v;
+                            // The entry is read before any pivot it spoils (pivots before
+                            // row i do not involve it): reported whether or not H factors.
+                            let (f, finite) = run(&G, &mut U);
+                            assert!(!finite, "n {n} ({i}, {j}) = {v}: {f:?} reported finite");
+                        }
+                        // Large but positive definite: factors, and is reported.
+                        let mut G = H.clone();
+                        G[i * n + i] = 1e21;
+                        G[j * n + j] = 1e21;
+                        G[i * n + j] = if i == j { 1e21 } else { 2e20 };
+                        assert_eq!(run(&G, &mut U), (Factor::Ok, false), "n {n} ({i}, {j})");
+                    }
+                }
+            }
         }
     }
 

@@ -12,7 +12,7 @@
 //! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{
-    Factor, axpy, back_solve, back_substitute, block_reflect, bounds_violated, cholesky,
+    Factor, axpy, back_solve, back_substitute, block_reflect, bounds_violated, cholesky_checked,
     cholesky_inverse, combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows,
     invert_factor, lower_finite, lower_row_norm, reflect_four, reversed_row_norm, rotate,
     row_norms, row_products, row_squares, row_values, rows_times, rows_violated, scaled_square,
@@ -485,6 +485,7 @@ impl<S: Storage> QpSolver<S> {
             nrefl: 0,
             nrot: 0,
             equality_free: false,
+            hessian_checked: false,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -579,6 +580,8 @@ struct Kernel<'a> {
     /// No bound or row is an equality (lo = hi), found by [`Kernel::validate`]: the scans for
     /// equalities of the start are skipped.
     equality_free: bool,
+    /// H's lower triangle was found finite ([`Kernel::check_hessian`]).
+    hessian_checked: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -913,26 +916,57 @@ impl Kernel<'_> {
         true
     }
 
-    /// Validates data and computes row norms (of the augmented normal [a_i; -1] for a soft
-    /// row); returns an infeasible zero hard row if any. Each check is one branch-free pass
-    /// ([`lower_finite`], [`sides_scan`], [`row_norms`]) and only a failed one looks for its
-    /// culprit, in the order of the per-entry checks (H and f by row, the sides, then rows).
-    fn validate(&mut self) -> Result<Option<Active>, Status> {
+    /// The first non-finite entry of H's lower triangle or of f, by row (H's row i before
+    /// f_i), as its input error.
+    fn hessian_or_linear_error(&self) -> Option<Status> {
         let n = self.n;
-        if !(lower_finite(self.H, n) && all_finite(self.f)) {
-            for i in 0..n {
-                let row = &self.H[i * n..i * n + i + 1];
-                if let Some(j) = row.iter().position(|v| !finite(*v)) {
-                    return Err(Status::InvalidInput(InputError::NonFiniteHessian {
-                        row: i,
-                        col: j,
-                    }));
-                }
-                if !finite(self.f[i]) {
-                    return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
-                }
+        for i in 0..n {
+            let row = &self.H[i * n..i * n + i + 1];
+            if let Some(j) = row.iter().position(|v| !finite(*v)) {
+                return Some(Status::InvalidInput(InputError::NonFiniteHessian {
+                    row: i,
+                    col: j,
+                }));
+            }
+            if !finite(self.f[i]) {
+                return Some(Status::InvalidInput(InputError::NonFiniteLinear(i)));
             }
         }
+        None
+    }
+
+    /// H's lower triangle is finite ([`Self::validate`] leaves it to the factorization of
+    /// [`Self::start`], which reads every entry, or to this pass before any other use).
+    fn check_hessian(&mut self) -> Result<(), Status> {
+        if !self.hessian_checked && !lower_finite(self.H, self.n) {
+            self.w.x.fill(0.0);
+            return Err(self
+                .hessian_or_linear_error()
+                .unwrap_or(Status::NumericalError));
+        }
+        self.hessian_checked = true;
+        Ok(())
+    }
+
+    /// Validates data and computes row norms (of the augmented normal [a_i; -1] for a soft
+    /// row); returns an infeasible zero hard row if any. Each check is one branch-free pass
+    /// ([`sides_scan`], [`row_norms`]) and only a failed one looks for its culprit, in the
+    /// order of the per-entry checks (H and f by row, the sides, then rows). H is only
+    /// scanned here when something else is wrong (its error comes first); else
+    /// [`Self::start`]'s factorization checks it ([`Self::check_hessian`]).
+    fn validate(&mut self) -> Result<Option<Active>, Status> {
+        if !all_finite(self.f)
+            && let Some(st) = self.hessian_or_linear_error()
+        {
+            return Err(st);
+        }
+        self.validate_sides_and_rows()
+            .map_err(|st| self.hessian_or_linear_error().unwrap_or(st))
+    }
+
+    /// The side and row checks of [`Self::validate`].
+    fn validate_sides_and_rows(&mut self) -> Result<Option<Active>, Status> {
+        let n = self.n;
         let (bounds_ok, bound_eq) = sides_scan(self.lb, self.ub);
         let (rows_ok, row_eq) = sides_scan(self.l, self.u);
         self.equality_free = !(bound_eq || row_eq);
@@ -1215,6 +1249,9 @@ impl Kernel<'_> {
         self.nrot = 0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
+        if fold {
+            self.check_hessian()?;
+        }
         let folded = fold && self.fold_warm(q_warm);
         let nb = self.factor_bounds_first(q_warm);
         if nb > 0 {
@@ -1249,12 +1286,18 @@ impl Kernel<'_> {
                         Hr[(n - 1 - b) * n + n - 1 - a] = h;
                     }
                 }
-                factor = cholesky(Hr, 0.0, n, self.w.Li, tol);
+                let finite;
+                (factor, finite) = cholesky_checked(Hr, 0.0, n, self.w.Li, tol);
                 self.rev = factor == Factor::Ok;
+                self.hessian_checked |= self.rev && finite;
             }
             if !self.rev {
-                factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
+                let finite;
+                (factor, finite) = cholesky_checked(self.H, 0.0, n, self.w.Li, tol);
+                self.hessian_checked |= factor == Factor::Ok && finite;
             }
+            // A failed pivot left entries unread: the pass over H then decides.
+            self.check_hessian()?;
             if factor == Factor::Ok && defer {
                 blocked = blockable;
                 self.deferred = true;
@@ -1267,6 +1310,7 @@ impl Kernel<'_> {
             }
         }
         if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
+            self.check_hessian()?;
             self.prox = self.s.prox;
             self.w.xprev.fill(0.0);
             self.w.feff.copy_from_slice(self.f);
