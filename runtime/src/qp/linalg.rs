@@ -267,8 +267,13 @@ dispatch! {
 /// included): the check of [`cholesky_checked`], branch-free.
 #[inline(always)]
 fn any_beyond<const L: usize>(h: &[f64; L]) -> bool {
-    h.iter()
-        .fold(false, |bad, v| bad | !(v.abs() < crate::qp::INFINITY))
+    h.iter().fold(false, |bad, &v| bad | !below_infinity(v))
+}
+
+/// |v| < [`crate::qp::INFINITY`] (false for NaN).
+#[inline(always)]
+fn below_infinity(v: f64) -> bool {
+    v.abs() < crate::qp::INFINITY
 }
 
 dispatch! {
@@ -371,7 +376,7 @@ fn sub_block<M: Arith, const R: usize, const C: usize>(
         let h = &H[(j + c) * n + k..(j + c) * n + k + R];
         for r in 0..R {
             x[r][c] = h[r] - acc[r][c];
-            *bad |= !(h[r].abs() < crate::qp::INFINITY);
+            *bad |= !below_infinity(h[r]);
         }
         c += 1;
     }
@@ -462,7 +467,7 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
         for r in 0..=c {
             let v = if r == c { h[r] + shift } else { h[r] };
             x[r][c] = v - acc[r][c];
-            *bad |= !(h[r].abs() < crate::qp::INFINITY);
+            *bad |= !below_infinity(h[r]);
         }
     }
     sub_block::<M, R, C>(H, n, k, k, &acc, &mut x, R, bad);
