@@ -4,7 +4,7 @@ use crate::qp_common;
 
 use mpc_runtime::qp::{
     Active, ArrayStorage, Constraint, InputError, QpSolver, Settings, SettingsBuilder, SetupError,
-    Side, Status,
+    Side, Status, VecStorage,
 };
 use qp_common::*;
 
@@ -350,4 +350,93 @@ fn garbage_input_never_panics() {
 
 fn rng_usize(rng: &mut Rng, k: usize) -> usize {
     (uniform(rng, 0.0, 1.0) * k as f64) as usize % k.max(1)
+}
+
+/// H is checked by the factorization of the start, not by a pass of its own: an entry at or
+/// beyond INFINITY that still factors (a diagonal of 1e21) is reported as before, by cold
+/// and warm (deferred, reversed-factor, folded) starts, and before the other errors in the
+/// order of the checks (H's row i before f_i, H before the sides, the rows and an infeasible
+/// zero row).
+#[test]
+fn a_hessian_beyond_infinity_is_reported_by_every_start() {
+    let hess = |row, col| Status::InvalidInput(InputError::NonFiniteHessian { row, col });
+    let mut p = hand_problem();
+    p.H[3] = 1e21;
+    assert_eq!(status_of(&p), hess(1, 1));
+    p.H[3] = 1.0;
+    p.H[0] = f64::INFINITY;
+    assert_eq!(status_of(&p), hess(0, 0));
+    // Ordering against the other checks.
+    let mut p = hand_problem();
+    p.H[2] = f64::NAN;
+    let mut q = p.clone();
+    q.f[0] = f64::NAN;
+    assert_eq!(
+        status_of(&q),
+        Status::InvalidInput(InputError::NonFiniteLinear(0))
+    );
+    let mut q = p.clone();
+    q.f[1] = f64::NAN;
+    assert_eq!(status_of(&q), hess(1, 0));
+    let mut q = p.clone();
+    q.lb[0] = f64::NAN;
+    assert_eq!(status_of(&q), hess(1, 0));
+    let mut q = p.clone();
+    q.A[0] = f64::INFINITY;
+    assert_eq!(status_of(&q), hess(1, 0));
+    let mut q = p.clone();
+    q.push_row(&[0.0, 0.0], 0.5, 1.0);
+    assert_eq!(status_of(&q), hess(1, 0));
+    // Warm starts at n 40: a deferred one (a few bound and row members, the reversed factor
+    // for rows supported on a prefix), one with every member (not deferred) and a folded
+    // one (soft members), each with H's entry (30, 7) at 1e21 or NaN, or its diagonal at
+    // 1e21 (which factors).
+    let mut rng = rng(23);
+    let n = 40;
+    let shape = Shape {
+        bounds: true,
+        ..Shape::default()
+    };
+    let p = random_problem(&mut rng, n, 120, shape);
+    let mut folded = 0;
+    for soft in [false, true] {
+        let rho = vec![if soft { 10.0 } else { f64::INFINITY }; p.m];
+        let solver = || {
+            let storage = VecStorage::with_capacity(n, p.m, n + p.m);
+            let mut s = QpSolver::new(storage, Settings::default()).unwrap();
+            s.load_soft(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u, &rho)
+                .unwrap();
+            s
+        };
+        let mut solved = solver();
+        assert_eq!(solved.solve(), Status::Solved);
+        let full: Vec<Active> = solved.working_set().collect();
+        assert!(full.len() > 8, "members {}", full.len());
+        for members in [3, full.len()] {
+            for (at, v) in [
+                (30 * n + 7, 1e21),
+                (30 * n + 7, f64::NAN),
+                (30 * n + 30, 1e21),
+            ] {
+                let mut s = solver();
+                s.set_working_set(&full[..members]);
+                // Without the bad entry the same start solves (and folds, for the soft set).
+                if v == 1e21 && at == 30 * n + 30 {
+                    s.data_mut().H[at] *= 1.0 + 1e-9;
+                    assert_eq!(s.solve_warm(), Status::Solved);
+                    folded += usize::from(soft && members > 3 && s.iterations() == 0);
+                    s.set_working_set(&full[..members]);
+                }
+                s.data_mut().H[at] = v;
+                let (row, col) = (at / n, at % n);
+                assert_eq!(
+                    s.solve_warm(),
+                    hess(row, col),
+                    "{members} members, soft {soft}"
+                );
+                assert!(s.objective().is_nan() && s.x().iter().all(|x| *x == 0.0));
+            }
+        }
+    }
+    assert_eq!(folded, 1, "accepted folded warm starts");
 }
