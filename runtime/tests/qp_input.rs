@@ -440,3 +440,57 @@ fn a_hessian_beyond_infinity_is_reported_by_every_start() {
     }
     assert_eq!(folded, 1, "accepted folded warm starts");
 }
+
+/// A solve that ends before its duals are formed (invalid input, found by validation or by
+/// the factorization; an indefinite or singular H) leaves zero multipliers and slacks, not the previous
+/// solve's: every solve of the same kernel after a solved one with nonzero duals.
+#[test]
+fn failed_solves_leave_zero_duals() {
+    let p = hand_problem();
+    let rho = [10.0];
+    let mut s = QpSolver::new(VecStorage::with_capacity(2, 1, 3), Settings::default()).unwrap();
+    // H[4] stands for f[0] (an error of validation).
+    let bad: [(usize, f64, Status); 5] = [
+        (
+            4,
+            f64::NAN,
+            Status::InvalidInput(InputError::NonFiniteLinear(0)),
+        ),
+        (
+            0,
+            f64::NAN,
+            Status::InvalidInput(InputError::NonFiniteHessian { row: 0, col: 0 }),
+        ),
+        (
+            3,
+            1e21,
+            Status::InvalidInput(InputError::NonFiniteHessian { row: 1, col: 1 }),
+        ),
+        (3, -1.0, Status::NotConvex),
+        (2, 1.0, Status::NumericalError),
+    ];
+    for (at, v, want) in bad {
+        for warm in [false, true] {
+            s.load_soft(&p.H, &p.f, &p.lb, &p.ub, &p.A, &p.l, &p.u, &rho)
+                .unwrap();
+            assert_eq!(s.solve(), Status::Solved);
+            let nonzero = |s: &QpSolver<VecStorage>| {
+                s.row_duals()[0] != 0.0 && s.slacks()[0] != 0.0 && s.bound_duals()[0] != 0.0
+            };
+            assert!(nonzero(&s), "{:?} {:?}", s.row_duals(), s.bound_duals());
+            if at == 4 {
+                s.data_mut().f[0] = v;
+            } else {
+                s.data_mut().H[at] = v;
+            }
+            if at == 2 {
+                s.data_mut().H[0] = 1.0;
+                s.data_mut().H[3] = 1.0;
+            }
+            let st = if warm { s.solve_warm() } else { s.solve() };
+            assert_eq!(st, want, "H[{at}] = {v}, warm {warm}");
+            let zero = |v: &[f64]| v.iter().all(|x| *x == 0.0);
+            assert!(zero(s.row_duals()) && zero(s.bound_duals()) && zero(s.slacks()));
+        }
+    }
+}

@@ -486,6 +486,7 @@ impl<S: Storage> QpSolver<S> {
             nrot: 0,
             equality_free: false,
             hessian_checked: false,
+            lengths_stale: true,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -582,6 +583,10 @@ struct Kernel<'a> {
     equality_free: bool,
     /// H's lower triangle was found finite ([`Kernel::check_hessian`]).
     hessian_checked: bool,
+    /// The cached H^-1 lengths (hbound, hrow) are of an earlier factorization: reset by the
+    /// next [`Kernel::iterate`], the only reader (a start accepted without iterating skips
+    /// the reset).
+    lengths_stale: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -1066,13 +1071,13 @@ impl Kernel<'_> {
         // The warm list survives in warm_*; the working set is rebuilt from scratch.
         self.w.warm_id[..q_warm].copy_from_slice(&self.w.act_id[..q_warm]);
         self.w.warm_side[..q_warm].copy_from_slice(&self.w.act_side[..q_warm]);
-        self.w.y.fill(0.0);
-        self.w.zb.fill(0.0);
-        self.w.sl.fill(0.0);
+        // y, zb and sl are written by finish_duals, which every solve that gets past the
+        // factorization runs; a solve that ends before leaves them zero.
         let zero_row = match self.validate() {
             Ok(z) => z,
             Err(st) => {
                 self.w.x.fill(0.0);
+                self.clear_duals();
                 return st;
             }
         };
@@ -1092,7 +1097,15 @@ impl Kernel<'_> {
                 Some(st) => st,
                 None => match self.phases(q_warm, fold, zero_row) {
                     Ok(st) => st,
-                    Err(st) if self.nfold == 0 => return st,
+                    Err(st) if self.nfold == 0 => {
+                        if !matches!(
+                            st,
+                            Status::PrimalInfeasible { .. } | Status::CapacityExceeded
+                        ) {
+                            self.clear_duals();
+                        }
+                        return st;
+                    }
                     Err(_) => Status::NumericalError,
                 },
             };
@@ -1234,12 +1247,10 @@ impl Kernel<'_> {
         self.deferred_quad = f64::NAN;
         self.products = false;
         self.w.slot.fill(NONE);
-        self.w.sl.fill(0.0);
         self.w.bstate.fill(0);
         self.w.rstate.fill(0);
         self.w.uact.fill(0.0);
-        self.w.hbound.fill(f64::NAN);
-        self.w.hrow.fill(f64::NAN);
+        self.lengths_stale = true;
         self.prox = 0.0;
         self.nfold = 0;
         self.li_stale = false;
@@ -2238,8 +2249,7 @@ impl Kernel<'_> {
         }
         self.nfold = kept;
         // The Hessian changed: the cached H^-1 lengths and Li are stale.
-        self.w.hbound.fill(f64::NAN);
-        self.w.hrow.fill(f64::NAN);
+        self.lengths_stale = true;
         self.li_stale = true;
         true
     }
@@ -2334,6 +2344,11 @@ impl Kernel<'_> {
         let n = self.n;
         // x comes from a solve of the working set, not from incremental updates.
         let mut refined = true;
+        if self.lengths_stale {
+            self.w.hbound.fill(f64::NAN);
+            self.w.hrow.fill(f64::NAN);
+            self.lengths_stale = false;
+        }
         self.reset_path();
         self.prepare_pricing();
         loop {
@@ -3035,6 +3050,14 @@ impl Kernel<'_> {
             }
         }
         arg
+    }
+
+    /// Zero multipliers and slacks: the duals of a solve that ended before
+    /// [`Self::finish_duals`] (invalid input, a failed factorization).
+    fn clear_duals(&mut self) {
+        self.w.y.fill(0.0);
+        self.w.zb.fill(0.0);
+        self.w.sl.fill(0.0);
     }
 
     /// Multipliers in the module's sign convention (y = -s u) and the slacks per row.
