@@ -3074,8 +3074,11 @@ impl Kernel<'_> {
                 self.w.y[c - n] = v;
             }
         }
-        for (sl, &t) in self.w.sl.iter_mut().zip(self.w.slot.iter()) {
-            *sl = if t == NONE { 0.0 } else { self.w.x[t] };
+        // The rows with a slack coordinate are those of coord_row[n..nw] (slot[i] = t exactly
+        // when coord_row[t] = i).
+        self.w.sl.fill(0.0);
+        for t in n..self.nw {
+            self.w.sl[self.w.coord_row[t]] = self.w.x[t];
         }
         for &i in &self.w.fold[..self.nfold] {
             self.w.sl[i] = self.w.y[i] / self.rho[i];
