@@ -12,10 +12,11 @@
 //! `nw` columns of Jt and entries of x, d, z are live.
 
 use super::linalg::{
-    Factor, axpy, back_solve, back_substitute, block_reflect, cholesky, cholesky_inverse,
-    combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows, invert_factor,
-    lower_row_norm, reflect_four, reversed_row_norm, rotate, row_products, row_squares, row_values,
-    rows_times, scaled_square, two_rows, working_set_solve,
+    Factor, axpy, back_solve, back_substitute, block_reflect, bounds_violated, cholesky_checked,
+    cholesky_inverse, combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows,
+    invert_factor, lower_finite, lower_row_norm, reflect_four, reversed_row_norm, rotate,
+    row_norms, row_products, row_squares, row_values, rows_times, rows_violated, scaled_square,
+    sides_scan, two_rows, violates, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{
@@ -484,6 +485,8 @@ impl<S: Storage> QpSolver<S> {
             nrefl: 0,
             nrot: 0,
             equality_free: false,
+            hessian_checked: false,
+            lengths_stale: true,
             path: 0.0,
             hpath: 0.0,
             prox: 0.0,
@@ -578,6 +581,12 @@ struct Kernel<'a> {
     /// No bound or row is an equality (lo = hi), found by [`Kernel::validate`]: the scans for
     /// equalities of the start are skipped.
     equality_free: bool,
+    /// H's lower triangle was found finite ([`Kernel::check_hessian`]).
+    hessian_checked: bool,
+    /// The cached H^-1 lengths (hbound, hrow) are of an earlier factorization: reset by the
+    /// next [`Kernel::iterate`], the only reader (a start accepted without iterating skips
+    /// the reset).
+    lengths_stale: bool,
     /// Length of the path x has travelled (sum of step norms in the augmented space): a row
     /// whose distance to its sides at its last evaluation exceeds the path since then (times
     /// its augmented norm) cannot be violated. `rthr[i]` is the path length from which row i
@@ -912,34 +921,61 @@ impl Kernel<'_> {
         true
     }
 
-    /// Validates data and computes row norms (of the augmented normal [a_i; -1] for a soft
-    /// row); returns an infeasible zero hard row if any.
-    fn validate(&mut self) -> Result<Option<Active>, Status> {
+    /// The first non-finite entry of H's lower triangle or of f, by row (H's row i before
+    /// f_i), as its input error.
+    fn hessian_or_linear_error(&self) -> Option<Status> {
         let n = self.n;
         for i in 0..n {
             let row = &self.H[i * n..i * n + i + 1];
-            if !all_finite(row)
-                && let Some(j) = row.iter().position(|v| !finite(*v))
-            {
-                return Err(Status::InvalidInput(InputError::NonFiniteHessian {
+            if let Some(j) = row.iter().position(|v| !finite(*v)) {
+                return Some(Status::InvalidInput(InputError::NonFiniteHessian {
                     row: i,
                     col: j,
                 }));
             }
             if !finite(self.f[i]) {
-                return Err(Status::InvalidInput(InputError::NonFiniteLinear(i)));
+                return Some(Status::InvalidInput(InputError::NonFiniteLinear(i)));
             }
         }
-        // One pass that finds nothing wrong in the usual case, then the culprit if any.
-        let sides_ok = |lo: &[f64], hi: &[f64]| {
-            lo.iter().zip(hi).fold(true, |ok, (&l, &h)| {
-                ok & (l <= h) & (l < INFINITY) & (h > -INFINITY)
-            })
-        };
-        let any_equal =
-            |lo: &[f64], hi: &[f64]| lo.iter().zip(hi).fold(false, |eq, (&l, &h)| eq | (l == h));
-        self.equality_free = !(any_equal(self.lb, self.ub) || any_equal(self.l, self.u));
-        if !(sides_ok(self.lb, self.ub) && sides_ok(self.l, self.u)) {
+        None
+    }
+
+    /// H's lower triangle is finite ([`Self::validate`] leaves it to the factorization of
+    /// [`Self::start`], which reads every entry, or to this pass before any other use).
+    fn check_hessian(&mut self) -> Result<(), Status> {
+        if !self.hessian_checked && !lower_finite(self.H, self.n) {
+            self.w.x.fill(0.0);
+            return Err(self
+                .hessian_or_linear_error()
+                .unwrap_or(Status::NumericalError));
+        }
+        self.hessian_checked = true;
+        Ok(())
+    }
+
+    /// Validates data and computes row norms (of the augmented normal [a_i; -1] for a soft
+    /// row); returns an infeasible zero hard row if any. Each check is one branch-free pass
+    /// ([`sides_scan`], [`row_norms`]) and only a failed one looks for its culprit, in the
+    /// order of the per-entry checks (H and f by row, the sides, then rows). H is only
+    /// scanned here when something else is wrong (its error comes first); else
+    /// [`Self::start`]'s factorization checks it ([`Self::check_hessian`]).
+    fn validate(&mut self) -> Result<Option<Active>, Status> {
+        if !all_finite(self.f)
+            && let Some(st) = self.hessian_or_linear_error()
+        {
+            return Err(st);
+        }
+        self.validate_sides_and_rows()
+            .map_err(|st| self.hessian_or_linear_error().unwrap_or(st))
+    }
+
+    /// The side and row checks of [`Self::validate`].
+    fn validate_sides_and_rows(&mut self) -> Result<Option<Active>, Status> {
+        let n = self.n;
+        let (bounds_ok, bound_eq) = sides_scan(self.lb, self.ub);
+        let (rows_ok, row_eq) = sides_scan(self.l, self.u);
+        self.equality_free = !(bound_eq || row_eq);
+        if !(bounds_ok && rows_ok) {
             for c in 0..n + self.m {
                 let (lo, hi) = self.sides(c);
                 if lo.is_nan() || hi.is_nan() {
@@ -954,12 +990,45 @@ impl Kernel<'_> {
                 }
             }
         }
-        let mut zero_row = None;
         // |a_i|^2 of every row into rnorm first (one kernel call, unless the caller gave
-        // them), then the checks row by row.
+        // them), then their lengths in place if every penalty and square passes.
         if !self.given_squares {
             row_squares(self.A, n, self.row_len, self.w.rnorm);
         }
+        match row_norms(self.w.rnorm, self.rho) {
+            Some(false) => Ok(None),
+            Some(true) => Ok(self.zero_row()),
+            None => self.validate_rows(),
+        }
+    }
+
+    /// The first zero hard row (length 0 in rnorm) whose sides exclude 0, if any.
+    fn zero_row(&self) -> Option<Active> {
+        let tol = self.s.primal_tol;
+        (0..self.m).find_map(|i| {
+            if self.w.rnorm[i] != 0.0 {
+                None
+            } else if self.l[i] > tol {
+                Some(Active {
+                    constraint: Constraint::Row(i),
+                    side: Side::Lower,
+                })
+            } else if self.u[i] < -tol {
+                Some(Active {
+                    constraint: Constraint::Row(i),
+                    side: Side::Upper,
+                })
+            } else {
+                None
+            }
+        })
+    }
+
+    /// [`Self::validate`]'s row checks one row at a time, with |a_i|^2 in rnorm: when a
+    /// penalty is not a number > 0 or a square is not below 1e38 (an entry may be beyond
+    /// 1e19), the first such row is found and its culprit, if any, reported.
+    fn validate_rows(&mut self) -> Result<Option<Active>, Status> {
+        let mut zero_row = None;
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
@@ -1002,13 +1071,13 @@ impl Kernel<'_> {
         // The warm list survives in warm_*; the working set is rebuilt from scratch.
         self.w.warm_id[..q_warm].copy_from_slice(&self.w.act_id[..q_warm]);
         self.w.warm_side[..q_warm].copy_from_slice(&self.w.act_side[..q_warm]);
-        self.w.y.fill(0.0);
-        self.w.zb.fill(0.0);
-        self.w.sl.fill(0.0);
+        // y, zb and sl are written by finish_duals, which every solve that gets past the
+        // factorization runs; a solve that ends before leaves them zero.
         let zero_row = match self.validate() {
             Ok(z) => z,
             Err(st) => {
                 self.w.x.fill(0.0);
+                self.clear_duals();
                 return st;
             }
         };
@@ -1028,7 +1097,15 @@ impl Kernel<'_> {
                 Some(st) => st,
                 None => match self.phases(q_warm, fold, zero_row) {
                     Ok(st) => st,
-                    Err(st) if self.nfold == 0 => return st,
+                    Err(st) if self.nfold == 0 => {
+                        if !matches!(
+                            st,
+                            Status::PrimalInfeasible { .. } | Status::CapacityExceeded
+                        ) {
+                            self.clear_duals();
+                        }
+                        return st;
+                    }
                     Err(_) => Status::NumericalError,
                 },
             };
@@ -1170,12 +1247,10 @@ impl Kernel<'_> {
         self.deferred_quad = f64::NAN;
         self.products = false;
         self.w.slot.fill(NONE);
-        self.w.sl.fill(0.0);
         self.w.bstate.fill(0);
         self.w.rstate.fill(0);
         self.w.uact.fill(0.0);
-        self.w.hbound.fill(f64::NAN);
-        self.w.hrow.fill(f64::NAN);
+        self.lengths_stale = true;
         self.prox = 0.0;
         self.nfold = 0;
         self.li_stale = false;
@@ -1185,6 +1260,9 @@ impl Kernel<'_> {
         self.nrot = 0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
+        if fold {
+            self.check_hessian()?;
+        }
         let folded = fold && self.fold_warm(q_warm);
         let nb = self.factor_bounds_first(q_warm);
         if nb > 0 {
@@ -1219,12 +1297,18 @@ impl Kernel<'_> {
                         Hr[(n - 1 - b) * n + n - 1 - a] = h;
                     }
                 }
-                factor = cholesky(Hr, 0.0, n, self.w.Li, tol);
+                let finite;
+                (factor, finite) = cholesky_checked(Hr, 0.0, n, self.w.Li, tol);
                 self.rev = factor == Factor::Ok;
+                self.hessian_checked |= self.rev && finite;
             }
             if !self.rev {
-                factor = cholesky(self.H, 0.0, n, self.w.Li, tol);
+                let finite;
+                (factor, finite) = cholesky_checked(self.H, 0.0, n, self.w.Li, tol);
+                self.hessian_checked |= factor == Factor::Ok && finite;
             }
+            // A failed pivot left entries unread: the pass over H then decides.
+            self.check_hessian()?;
             if factor == Factor::Ok && defer {
                 blocked = blockable;
                 self.deferred = true;
@@ -1237,6 +1321,7 @@ impl Kernel<'_> {
             }
         }
         if factor == Factor::Singular && self.nfold == 0 && self.s.prox > 0.0 {
+            self.check_hessian()?;
             self.prox = self.s.prox;
             self.w.xprev.fill(0.0);
             self.w.feff.copy_from_slice(self.f);
@@ -1716,23 +1801,15 @@ impl Kernel<'_> {
     }
 
     /// No inactive bound or row is violated at x (the tests of [`Self::most_violated`]) and
-    /// x is finite.
+    /// x is finite: branch-free passes over the bounds and the rows ([`bounds_violated`],
+    /// [`rows_violated`]), then the rows with a slack coordinate (their value is a'x - s).
     fn violation_free(&mut self) -> bool {
-        let (n, tol) = (self.n, self.s.primal_tol);
-        for i in 0..n {
-            let v = self.w.x[i];
-            if !v.is_finite() {
-                return false;
-            }
-            if self.w.bstate[i] != 0 {
-                continue;
-            }
-            let (lo, hi) = (self.lb[i], self.ub[i]);
-            if (finite(lo) && lo - v > tol * lo.abs().max(1.0))
-                || (finite(hi) && v - hi > tol * hi.abs().max(1.0))
-            {
-                return false;
-            }
+        let (n, nw, tol) = (self.n, self.nw, self.s.primal_tol);
+        let x = &self.w.x[..nw];
+        if !x.iter().fold(true, |ok, v| ok & v.is_finite())
+            || bounds_violated(&x[..n], self.lb, self.ub, self.w.bstate, tol)
+        {
+            return false;
         }
         // a_i'x of every row into y (written only by finish_duals later): the caller's
         // products if it gave them, else one pass over A.
@@ -1743,29 +1820,16 @@ impl Kernel<'_> {
                 self.products = true;
             }
         }
-        for i in 0..self.m {
-            let (nrm, lo, hi) = (self.w.rnorm[i], self.l[i], self.u[i]);
-            if self.w.rstate[i] != 0 || nrm == 0.0 {
-                continue;
-            }
-            let (flo, fhi) = (finite(lo), finite(hi));
-            if !(flo || fhi) {
-                continue;
-            }
-            let t = self.w.slot[i];
-            let v = if t == NONE {
-                self.w.y[i]
-            } else {
-                self.w.y[i] - self.w.x[t]
-            };
-            if !v.is_finite()
-                || (flo && lo - v > tol * nrm.max(lo.abs()))
-                || (fhi && v - hi > tol * nrm.max(hi.abs()))
-            {
-                return false;
-            }
+        let w = &self.w;
+        if rows_violated(w.y, w.rnorm, self.l, self.u, w.rstate, w.slot, tol) {
+            return false;
         }
-        self.w.x[n..self.nw].iter().all(|v| v.is_finite())
+        !w.coord_row[n..nw].iter().enumerate().any(|(k, &i)| {
+            let nrm = w.rnorm[i];
+            w.rstate[i] == 0
+                && nrm != 0.0
+                && violates(w.y[i] - w.x[n + k], nrm, self.l[i], self.u[i], tol)
+        })
     }
 
     /// Forms J = J0 H_0 .. H_{q-1} and L^-T (in Li) of a deferred start: from here on the
@@ -2185,8 +2249,7 @@ impl Kernel<'_> {
         }
         self.nfold = kept;
         // The Hessian changed: the cached H^-1 lengths and Li are stale.
-        self.w.hbound.fill(f64::NAN);
-        self.w.hrow.fill(f64::NAN);
+        self.lengths_stale = true;
         self.li_stale = true;
         true
     }
@@ -2281,6 +2344,11 @@ impl Kernel<'_> {
         let n = self.n;
         // x comes from a solve of the working set, not from incremental updates.
         let mut refined = true;
+        if self.lengths_stale {
+            self.w.hbound.fill(f64::NAN);
+            self.w.hrow.fill(f64::NAN);
+            self.lengths_stale = false;
+        }
         self.reset_path();
         self.prepare_pricing();
         loop {
@@ -2984,6 +3052,14 @@ impl Kernel<'_> {
         arg
     }
 
+    /// Zero multipliers and slacks: the duals of a solve that ended before
+    /// [`Self::finish_duals`] (invalid input, a failed factorization).
+    fn clear_duals(&mut self) {
+        self.w.y.fill(0.0);
+        self.w.zb.fill(0.0);
+        self.w.sl.fill(0.0);
+    }
+
     /// Multipliers in the module's sign convention (y = -s u) and the slacks per row.
     fn finish_duals(&mut self) {
         let n = self.n;
@@ -2998,8 +3074,11 @@ impl Kernel<'_> {
                 self.w.y[c - n] = v;
             }
         }
-        for (sl, &t) in self.w.sl.iter_mut().zip(self.w.slot.iter()) {
-            *sl = if t == NONE { 0.0 } else { self.w.x[t] };
+        // The rows with a slack coordinate are those of coord_row[n..nw] (slot[i] = t exactly
+        // when coord_row[t] = i).
+        self.w.sl.fill(0.0);
+        for t in n..self.nw {
+            self.w.sl[self.w.coord_row[t]] = self.w.x[t];
         }
         for &i in &self.w.fold[..self.nfold] {
             self.w.sl[i] = self.w.y[i] / self.rho[i];
