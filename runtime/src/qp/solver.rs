@@ -1028,7 +1028,6 @@ impl Kernel<'_> {
     /// penalty is not a number > 0 or a square is not below 1e38 (an entry may be beyond
     /// 1e19), the first such row is found and its culprit, if any, reported.
     fn validate_rows(&mut self) -> Result<Option<Active>, Status> {
-        let mut zero_row = None;
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
@@ -1048,22 +1047,8 @@ impl Kernel<'_> {
             let soft = rho < INFINITY;
             let nrm = libm::sqrt(ss + if soft { 1.0 } else { 0.0 });
             self.w.rnorm[i] = nrm;
-            if nrm == 0.0 && zero_row.is_none() {
-                let tol = self.s.primal_tol;
-                if self.l[i] > tol {
-                    zero_row = Some(Active {
-                        constraint: Constraint::Row(i),
-                        side: Side::Lower,
-                    });
-                } else if self.u[i] < -tol {
-                    zero_row = Some(Active {
-                        constraint: Constraint::Row(i),
-                        side: Side::Upper,
-                    });
-                }
-            }
         }
-        Ok(zero_row)
+        Ok(self.zero_row())
     }
 
     fn solve(&mut self, q_warm: usize) -> Status {
