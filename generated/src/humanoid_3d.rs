@@ -920,6 +920,7 @@ impl Default for Params {
 }
 impl Params {
     /// True when every number is finite.
+    #[inline(always)]
     pub fn is_finite(&self) -> bool {
         let all = |s: &[f64]| s.iter().all(|v| v.is_finite());
         all(&self.theta) && all(&self.theta_dot) && all(self.q.as_flattened())
@@ -948,6 +949,13 @@ pub struct Rows {
 }
 impl qp::RowProducts for Rows {
     fn row_products(&self, x: &[f64], out: &mut [f64]) {
+        linalg::with_simd(#[inline(always)] || self.products(x, out));
+    }
+}
+impl Rows {
+    /// The products of [`qp::RowProducts::row_products`], in the SIMD copy.
+    #[inline(always)]
+    fn products(&self, x: &[f64], out: &mut [f64]) {
         let (Some(x), Some(out)) = (
             x.first_chunk::<VARIABLES>(),
             out.first_chunk_mut::<ROWS>(),
@@ -1074,9 +1082,52 @@ impl Solver {
     pub fn rows(&self) -> &Rows {
         &self.rows
     }
+    /// One solve: condense, the kernel from the last working set, the outputs.
+    #[inline(always)]
+    fn tick(&mut self) -> MpcReport {
+        if !self.params.is_finite() {
+            return MpcReport {
+                status: MpcStatus::InvalidInput,
+                iterations: 0,
+            };
+        }
+        if !self.condense() {
+            return MpcReport {
+                status: MpcStatus::NumericalError,
+                iterations: 0,
+            };
+        }
+        let status = match self.kernel.solve_warm_with_rows(&self.rows) {
+            qp::Status::Solved => MpcStatus::Solved,
+            qp::Status::PrimalInfeasible { .. } => MpcStatus::Infeasible,
+            qp::Status::MaxIterations => MpcStatus::MaxIterations,
+            qp::Status::InvalidInput(_) => MpcStatus::InvalidInput,
+            qp::Status::Unsolved
+            | qp::Status::NotConvex
+            | qp::Status::NumericalError
+            | qp::Status::CapacityExceeded => MpcStatus::NumericalError,
+        };
+        self.solution[..PLAN].copy_from_slice(self.kernel.x());
+        let soft = self
+            .kernel
+            .slacks()
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| ROW_PENALTY[r % ROWS_PER_STAGE] < qp::INFINITY);
+        for (dst, (_, sl)) in self.solution[PLAN..].iter_mut().zip(soft) {
+            *dst = *sl;
+        }
+        self.predict();
+        self.objective = self.kernel.objective() + self.c;
+        MpcReport {
+            status,
+            iterations: self.kernel.iterations(),
+        }
+    }
     /// Builds the dense condensed QP 1/2 x'Hx + f'x + c, l <= Ax <= u, lb <= x <= ub in
     /// the kernel's storage, H as its blocks H_j,i with i <= j: the kernel reads the lower
     /// triangle only. False when a damped inverse does not exist.
+    #[inline(always)]
     fn condense(&mut self) -> bool {
         let p = &self.params;
         let mut Jc = [[0.0; JOINTS]; CONTACT_WRENCHES];
@@ -1405,6 +1456,7 @@ impl Solver {
     }
     /// Predicted motor states and the torque reference for ES-pi / VES-pi from the plan
     /// (docs/formulation.md, "Outputs of a solve").
+    #[inline(always)]
     fn predict(&mut self) {
         let p = &self.params;
         let x = &self.solution;
@@ -1493,44 +1545,7 @@ impl PredictiveSolver for Solver {
         }
     }
     fn solve(&mut self) -> MpcReport {
-        if !self.params.is_finite() {
-            return MpcReport {
-                status: MpcStatus::InvalidInput,
-                iterations: 0,
-            };
-        }
-        if !self.condense() {
-            return MpcReport {
-                status: MpcStatus::NumericalError,
-                iterations: 0,
-            };
-        }
-        let status = match self.kernel.solve_warm_with_rows(&self.rows) {
-            qp::Status::Solved => MpcStatus::Solved,
-            qp::Status::PrimalInfeasible { .. } => MpcStatus::Infeasible,
-            qp::Status::MaxIterations => MpcStatus::MaxIterations,
-            qp::Status::InvalidInput(_) => MpcStatus::InvalidInput,
-            qp::Status::Unsolved
-            | qp::Status::NotConvex
-            | qp::Status::NumericalError
-            | qp::Status::CapacityExceeded => MpcStatus::NumericalError,
-        };
-        self.solution[..PLAN].copy_from_slice(self.kernel.x());
-        let soft = self
-            .kernel
-            .slacks()
-            .iter()
-            .enumerate()
-            .filter(|(r, _)| ROW_PENALTY[r % ROWS_PER_STAGE] < qp::INFINITY);
-        for (dst, (_, sl)) in self.solution[PLAN..].iter_mut().zip(soft) {
-            *dst = *sl;
-        }
-        self.predict();
-        self.objective = self.kernel.objective() + self.c;
-        MpcReport {
-            status,
-            iterations: self.kernel.iterations(),
-        }
+        linalg::with_simd(#[inline(always)] || self.tick())
     }
     fn reset_warm_start(&mut self) {
         self.kernel.set_working_set(&[]);

@@ -42,6 +42,27 @@ pub fn cholesky_solve<const N: usize>(L: &[[f64; N]; N], b: &mut [f64; N]) {
     }
 }
 
+/// Runs `body` in a copy compiled for AVX2 and FMA when the CPU has them (detected once by
+/// std), else as it is: a generated solver's per-tick code is straight-line arithmetic over
+/// short joint-indexed arrays, which the baseline x86-64 target vectorizes two lanes wide.
+/// `body` must be inlined into the copy to take its features (`#[inline(always)]` on what it
+/// calls); without std or off x86-64 it simply runs.
+#[inline(always)]
+#[allow(unsafe_code)]
+pub fn with_simd<R>(body: impl FnOnce() -> R) -> R {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        #[target_feature(enable = "avx2,fma")]
+        fn fused<R>(body: impl FnOnce() -> R) -> R {
+            body()
+        }
+        // SAFETY: the CPU supports AVX2 and FMA, the target features of `fused` (checked
+        // just above).
+        return unsafe { fused(body) };
+    }
+    body()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +87,25 @@ mod tests {
         assert!(!cholesky_in_place(&mut A));
         let mut B = [[f64::NAN, 0.0], [0.0, 1.0]];
         assert!(!cholesky_in_place(&mut B));
+    }
+
+    #[test]
+    fn with_simd_runs_the_body_once_and_returns_its_value() {
+        let A = [[4.0, 2.0, 0.4], [2.0, 5.0, 1.0], [0.4, 1.0, 3.0]];
+        let mut runs = 0;
+        let mut L = A;
+        let ok = with_simd(|| {
+            runs += 1;
+            cholesky_in_place(&mut L)
+        });
+        let mut plain = A;
+        assert!(ok && cholesky_in_place(&mut plain));
+        assert_eq!(runs, 1);
+        // The same operations in the same order: the same bits in either copy.
+        for r in 0..3 {
+            for c in 0..=r {
+                assert_eq!(L[r][c].to_bits(), plain[r][c].to_bits(), "L[{r}][{c}]");
+            }
+        }
     }
 }

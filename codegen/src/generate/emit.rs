@@ -400,6 +400,7 @@ fn emit_params() -> TokenStream {
 
         impl Params {
             /// True when every number is finite.
+            #[inline(always)]
             pub fn is_finite(&self) -> bool {
                 let all = |s: &[f64]| s.iter().all(|v| v.is_finite());
                 all(&self.theta)
@@ -421,7 +422,7 @@ fn emit_params() -> TokenStream {
 }
 
 fn emit_solver() -> TokenStream {
-    let solve = emit_solve();
+    let (solve, tick) = emit_solve();
     let condense = emit_condense();
     let outputs = emit_outputs();
     quote! {
@@ -443,6 +444,14 @@ fn emit_solver() -> TokenStream {
 
         impl qp::RowProducts for Rows {
             fn row_products(&self, x: &[f64], out: &mut [f64]) {
+                linalg::with_simd(#[inline(always)] || self.products(x, out));
+            }
+        }
+
+        impl Rows {
+            /// The products of [`qp::RowProducts::row_products`], in the SIMD copy.
+            #[inline(always)]
+            fn products(&self, x: &[f64], out: &mut [f64]) {
                 let (Some(x), Some(out)) = (x.first_chunk::<VARIABLES>(), out.first_chunk_mut::<ROWS>())
                 else {
                     // Never: the kernel passes n and m entries.
@@ -579,6 +588,7 @@ fn emit_solver() -> TokenStream {
                 &self.rows
             }
 
+            #tick
             #condense
             #outputs
         }
@@ -641,9 +651,20 @@ fn emit_solver() -> TokenStream {
     }
 }
 
-fn emit_solve() -> TokenStream {
-    quote! {
+/// The trait's `solve`, and the tick it runs: the generated arithmetic is straight-line
+/// code over joint-indexed arrays of a few entries, which the baseline x86-64 target
+/// vectorizes two lanes wide; `mpc_runtime::linalg::with_simd` runs it in an AVX2 copy where the CPU
+/// has one (the same operations in the same order: the same bits).
+fn emit_solve() -> (TokenStream, TokenStream) {
+    let solve = quote! {
         fn solve(&mut self) -> MpcReport {
+            linalg::with_simd(#[inline(always)] || self.tick())
+        }
+    };
+    let tick = quote! {
+        /// One solve: condense, the kernel from the last working set, the outputs.
+        #[inline(always)]
+        fn tick(&mut self) -> MpcReport {
             if !self.params.is_finite() {
                 return MpcReport { status: MpcStatus::InvalidInput, iterations: 0 };
             }
@@ -676,7 +697,8 @@ fn emit_solve() -> TokenStream {
             self.objective = self.kernel.objective() + self.c;
             MpcReport { status, iterations: self.kernel.iterations() }
         }
-    }
+    };
+    (solve, tick)
 }
 
 fn emit_condense() -> TokenStream {
@@ -684,6 +706,7 @@ fn emit_condense() -> TokenStream {
         /// Builds the dense condensed QP 1/2 x'Hx + f'x + c, l <= Ax <= u, lb <= x <= ub in
         /// the kernel's storage, H as its blocks H_j,i with i <= j: the kernel reads the lower
         /// triangle only. False when a damped inverse does not exist.
+        #[inline(always)]
         fn condense(&mut self) -> bool {
             let p = &self.params;
             // J_C,l: contact i's rows are J_l[i] on its own joints minus the coupling
@@ -1043,6 +1066,7 @@ fn emit_outputs() -> TokenStream {
     quote! {
         /// Predicted motor states and the torque reference for ES-pi / VES-pi from the plan
         /// (docs/formulation.md, "Outputs of a solve").
+        #[inline(always)]
         fn predict(&mut self) {
             let p = &self.params;
             let x = &self.solution;
