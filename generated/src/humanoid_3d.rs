@@ -977,14 +977,15 @@ impl Rows {
             out[base..base + JOINTS].copy_from_slice(&v);
             out[base + JOINTS..base + 2 * JOINTS].copy_from_slice(&t);
             for i in 0..CONTACTS {
+                let mut acc = [0.0; CONTACT_ROWS];
+                for a in 0..JOINTS {
+                    for q in 0..CONTACT_ROWS {
+                        acc[q] += self.d[i][q][a] * t[a];
+                    }
+                }
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
-                    let d = &self.d[i][q];
-                    let mut acc = 0.0;
-                    for a in 0..JOINTS {
-                        acc += d[a] * t[a];
-                    }
-                    out[r] = if self.active[s][i] { acc } else { 0.0 };
+                    out[r] = if self.active[s][i] { acc[q] } else { 0.0 };
                 }
             }
         }
@@ -1425,6 +1426,14 @@ impl Solver {
             for i in 0..CONTACTS {
                 let active = p.modes[s][i] == ContactMode::Balancing;
                 self.rows.active[s][i] = active;
+                let (mut free, mut norm2) = ([0.0; CONTACT_ROWS], [0.0; CONTACT_ROWS]);
+                for a in 0..JOINTS {
+                    for q in 0..CONTACT_ROWS {
+                        let da = d[i][q][a];
+                        free[q] += da * tau[a];
+                        norm2[q] += da * da * ROW_SQ[s][1][a];
+                    }
+                }
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
                     let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
@@ -1435,20 +1444,27 @@ impl Solver {
                         u[r] = f64::INFINITY;
                         continue;
                     }
-                    let d = &d[i][q];
-                    let (mut free, mut norm2) = (0.0, 0.0);
+                    sq[r] = norm2[q];
+                    l[r] = CONTACT_ROW_LO[i][q] - free[q];
+                    u[r] = CONTACT_ROW_HI[i][q] - free[q];
+                }
+            }
+        }
+        for i in 0..CONTACTS {
+            for q in 0..CONTACT_ROWS {
+                for m in 0..STEPS {
+                    let mut e = [0.0; JOINTS];
                     for a in 0..JOINTS {
-                        free += d[a] * tau[a];
-                        norm2 += d[a] * d[a] * ROW_SQ[s][1][a];
+                        e[a] = d[i][q][a] * SIGMA[m][0][a];
                     }
-                    sq[r] = norm2;
-                    for (j, block) in row.chunks_exact_mut(JOINTS).enumerate() {
-                        for a in 0..JOINTS {
-                            block[a] = d[a] * SIGMA[s - j][0][a];
+                    for s in m..STEPS {
+                        if p.modes[s][i] == ContactMode::Balancing {
+                            let r = s * ROWS_PER_STAGE + 2 * JOINTS + i * CONTACT_ROWS
+                                + q;
+                            A[r * VARIABLES + (s - m) * JOINTS..][..JOINTS]
+                                .copy_from_slice(&e);
                         }
                     }
-                    l[r] = CONTACT_ROW_LO[i][q] - free;
-                    u[r] = CONTACT_ROW_HI[i][q] - free;
                 }
             }
         }
