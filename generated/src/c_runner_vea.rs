@@ -485,7 +485,7 @@ impl Params {
     /// True when every number is finite.
     #[inline(always)]
     pub fn is_finite(&self) -> bool {
-        let all = |s: &[f64]| s.iter().all(|v| v.is_finite());
+        let all = |s: &[f64]| s.iter().fold(true, |ok, v| ok & v.is_finite());
         all(&self.theta) && all(&self.theta_dot) && all(self.q.as_flattened())
             && all(self.q_dot.as_flattened()) && all(self.q_ddot.as_flattened())
             && all(self.q_dddot.as_flattened())

@@ -402,7 +402,9 @@ fn emit_params() -> TokenStream {
             /// True when every number is finite.
             #[inline(always)]
             pub fn is_finite(&self) -> bool {
-                let all = |s: &[f64]| s.iter().all(|v| v.is_finite());
+                // Without an early exit, so that the scan vectorizes: inputs are finite
+                // nearly always, and every entry is read then anyway.
+                let all = |s: &[f64]| s.iter().fold(true, |ok, v| ok & v.is_finite());
                 all(&self.theta)
                     && all(&self.theta_dot)
                     && all(self.q.as_flattened())
