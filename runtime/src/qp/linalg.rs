@@ -57,9 +57,13 @@ trait Arith {
     /// The square root (libm's `sqrtsd` is a legacy SSE instruction: amid AVX code it stalls).
     fn sqrt(x: f64) -> f64;
     /// x[r][c] = h[c][r] - a[r][c]: a 4 x 4 block of four rows of H read transposed, minus a
-    /// register tile (LLVM builds the transposition from scalar loads and stores).
+    /// register tile (LLVM builds the transposition from scalar loads and stores), and
+    /// `bad` set if some entry of the block is beyond [`crate::qp::INFINITY`] ([`any_beyond`]).
     #[inline(always)]
-    fn sub_transposed(h: [[f64; 4]; 4], a: [[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
+        for row in h {
+            *bad |= any_beyond(row);
+        }
         core::array::from_fn(|r| core::array::from_fn(|c| h[c][r] - a[r][c]))
     }
 }
@@ -149,27 +153,35 @@ impl Arith for Fused {
     }
     #[inline(always)]
     #[allow(unsafe_code)]
-    fn sub_transposed(h: [[f64; 4]; 4], a: [[f64; 4]; 4]) -> [[f64; 4]; 4] {
+    fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
         use core::arch::x86_64::{
-            _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_sub_pd,
-            _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+            _CMP_NLT_UQ, _mm256_and_pd, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_loadu_pd,
+            _mm256_movemask_pd, _mm256_or_pd, _mm256_permute2f128_pd, _mm256_set1_epi64x,
+            _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_unpackhi_pd,
+            _mm256_unpacklo_pd,
         };
         let mut x = [[0.0f64; 4]; 4];
         // SAFETY: `Fused` is only instantiated inside the `avx2,fma` copies of the kernels,
         // which `dispatch!` runs only on CPUs with both (the intrinsics need AVX); the loads
-        // and stores are of whole local arrays of four. Intrinsics are the only way: from
-        // the safe form above LLVM emits four scalar loads and stores per column, a sixth
-        // of the factorization at n = 60.
+        // and stores are of whole arrays of four. Intrinsics are the only way: from the safe
+        // form above LLVM emits four scalar loads and stores per column (a sixth of the
+        // factorization at n = 60) and packs the sixteen comparisons of the check to bytes.
         unsafe {
-            let r0 = _mm256_loadu_pd(h[0].as_ptr());
-            let r1 = _mm256_loadu_pd(h[1].as_ptr());
-            let r2 = _mm256_loadu_pd(h[2].as_ptr());
-            let r3 = _mm256_loadu_pd(h[3].as_ptr());
+            let r = h.map(|h| _mm256_loadu_pd(h.as_ptr()));
+            // |v| >= INFINITY or NaN (not less than, unordered), one mask for the block.
+            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+            let inf = _mm256_set1_pd(crate::qp::INFINITY);
+            let beyond = |v| _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf);
+            let m = _mm256_or_pd(
+                _mm256_or_pd(beyond(r[0]), beyond(r[1])),
+                _mm256_or_pd(beyond(r[2]), beyond(r[3])),
+            );
+            *bad |= _mm256_movemask_pd(m) != 0;
             // (h0[0] h1[0] h0[2] h1[2]), (h0[1] h1[1] h0[3] h1[3]) and the same of h2, h3.
-            let t0 = _mm256_unpacklo_pd(r0, r1);
-            let t1 = _mm256_unpackhi_pd(r0, r1);
-            let t2 = _mm256_unpacklo_pd(r2, r3);
-            let t3 = _mm256_unpackhi_pd(r2, r3);
+            let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+            let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+            let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+            let t3 = _mm256_unpackhi_pd(r[2], r[3]);
             let c = [
                 _mm256_permute2f128_pd::<0x20>(t0, t2),
                 _mm256_permute2f128_pd::<0x20>(t1, t3),
@@ -356,16 +368,17 @@ fn sub_block<M: Arith, const R: usize, const C: usize>(
 ) {
     let mut c = from;
     if R == 4 {
+        // Rows j.. of H from column k: one bounds check for the tile, the rows' checks
+        // are the same loop-invariant one.
+        let rows = &H[j * n..(j + C) * n];
         while c + 4 <= C {
-            let h: [[f64; 4]; 4] =
-                core::array::from_fn(|i| match H[(j + c + i) * n + k..].first_chunk::<4>() {
-                    Some(h) => *h,
-                    None => [0.0; 4],
-                });
-            *bad |= any_beyond(h.as_flattened().first_chunk::<16>().unwrap_or(&[0.0; 16]));
+            let h: [&[f64; 4]; 4] = core::array::from_fn(|i| {
+                let row = &rows[(c + i) * n..(c + i + 1) * n];
+                row[k..k + 4].try_into().unwrap_or(&[0.0; 4])
+            });
             let a: [[f64; 4]; 4] =
                 core::array::from_fn(|r| core::array::from_fn(|i| acc[r][c + i]));
-            let v = M::sub_transposed(h, a);
+            let v = M::sub_transposed(h, a, bad);
             for r in 0..4 {
                 x[r][c..c + 4].copy_from_slice(&v[r]);
             }
@@ -472,50 +485,96 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     }
     sub_block::<M, R, C>(H, n, k, k, &acc, &mut x, R, bad);
     let mut d = [[0.0f64; R]; R];
-    for p in 0..R {
-        let (above, rest) = x.split_at_mut(p);
-        let xp = &mut rest[0];
-        for xq in above.iter() {
-            let a = -xq[p];
-            for c in p..C {
-                xp[c] = M::madd(a, xq[c], xp[c]);
-            }
-        }
-        let hii = H[(k + p) * n + k + p] + shift;
-        let s = xp[p];
-        if s <= pivot_tol * hii.abs() || s.is_nan() {
-            for (r, xr) in x.iter().enumerate().take(p) {
-                U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
-            }
-            solve_columns::<M, R>(H, U, n, k, p, k + C, &d);
-            let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
-            // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a
-            // clearly negative pivot proves indefiniteness.
-            return Err(if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
-                Factor::NotConvex
-            } else {
-                Factor::Singular
-            });
-        }
-        // sqrt(s) / s: the square root and the division run side by side, not one after
-        // the other (both are long, and every later pivot waits on this one); a subnormal
-        // s (1/s = inf) takes the serial form.
-        let inv = M::sqrt(s) * (1.0 / s);
-        let inv = if inv.is_finite() {
-            inv
-        } else {
-            1.0 / M::sqrt(s)
-        };
-        xp[p] = inv;
-        for v in &mut xp[p + 1..] {
-            *v *= inv;
-        }
-        d[p][p..].copy_from_slice(&xp[p..R]);
-    }
+    // One pivot at a time, each row with a constant index (the loops over its columns
+    // unrolled, the block in registers: with the pivot a loop variable LLVM keeps the block
+    // on the stack and loops over it).
+    pivot::<M, R, C, 0>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
+    pivot::<M, R, C, 1>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
+    pivot::<M, R, C, 2>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
+    pivot::<M, R, C, 3>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
     for (r, xr) in x.iter().enumerate() {
         U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
     }
     Ok(d)
+}
+
+/// Row P of the block of [`factor_head`] (nothing if P >= R): minus the rows above it times
+/// their entries in column P, then the pivot s = x[P][P] tested and the row scaled by
+/// 1/sqrt(s) (which is left on the diagonal); on a pivot failure the rows before P are
+/// stored and completed ([`pivot_failure`]).
+#[inline(always)]
+fn pivot<M: Arith, const R: usize, const C: usize, const P: usize>(
+    H: &[f64],
+    shift: f64,
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    pivot_tol: f64,
+    x: &mut [[f64; C]; R],
+    d: &mut [[f64; R]; R],
+) -> Result<(), Factor> {
+    if P >= R {
+        return Ok(());
+    }
+    let (above, rest) = x.split_at_mut(P);
+    let xp = &mut rest[0];
+    for xq in above.iter() {
+        let a = -xq[P];
+        for c in P..C {
+            xp[c] = M::madd(a, xq[c], xp[c]);
+        }
+    }
+    let hii = H[(k + P) * n + k + P] + shift;
+    let s = xp[P];
+    if s <= pivot_tol * hii.abs() || s.is_nan() {
+        return Err(pivot_failure::<M, R, C>(H, shift, U, n, k, P, s, hii, x, d));
+    }
+    // sqrt(s) / s: the square root and the division run side by side, not one after the
+    // other (both are long, and every later pivot waits on this one); a subnormal s
+    // (1/s = inf) takes the serial form.
+    let inv = M::sqrt(s) * (1.0 / s);
+    let inv = if inv.is_finite() {
+        inv
+    } else {
+        1.0 / M::sqrt(s)
+    };
+    xp[P] = inv;
+    for v in &mut xp[P + 1..] {
+        *v *= inv;
+    }
+    d[P][P..].copy_from_slice(&xp[P..R]);
+    Ok(())
+}
+
+/// The outcome of a pivot failure in row p of the block of [`factor_head`] (pivot s, H's
+/// diagonal entry plus the shift hii), with the rows before it stored and completed to n by
+/// [`solve_columns`] (they are the factor's).
+#[cold]
+#[inline(never)]
+fn pivot_failure<M: Arith, const R: usize, const C: usize>(
+    H: &[f64],
+    shift: f64,
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    p: usize,
+    s: f64,
+    hii: f64,
+    x: &[[f64; C]; R],
+    d: &[[f64; R]; R],
+) -> Factor {
+    for (r, xr) in x.iter().enumerate().take(p) {
+        U[(k + r) * n + k + r..(k + r) * n + k + C].copy_from_slice(&xr[r..]);
+    }
+    solve_columns::<M, R>(H, U, n, k, p, k + C, d);
+    let scale = (0..n).fold(0.0f64, |a, i| a.max(H[i * n + i].abs() + shift));
+    // Rounding leaves pivots of a semidefinite H at about -n eps |H|: only a clearly
+    // negative pivot proves indefiniteness.
+    if s < -NEGATIVE_PIVOT * scale || hii < 0.0 {
+        Factor::NotConvex
+    } else {
+        Factor::Singular
+    }
 }
 
 /// Rows k..k+R of U (R = the block's rows), final: the lower triangle of H transposed (plus
