@@ -56,6 +56,26 @@ trait Arith {
     fn add4(o: f64, c: [f64; 4], v: [f64; 4]) -> f64;
     /// The square root (libm's `sqrtsd` is a legacy SSE instruction: amid AVX code it stalls).
     fn sqrt(x: f64) -> f64;
+    /// [`solve_tile`] of four rows and C = 4, 8 or 12 columns in vector registers, true if
+    /// this arithmetic has such a kernel (else nothing is done). `d` is the factored diagonal
+    /// block (d[4 q + r] = U[k+q][k+r]).
+    ///
+    /// # Safety
+    ///
+    /// H and U have at least n * n entries, k + 4 <= n and j + C <= n.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    unsafe fn solve_tile4<const C: usize>(
+        _H: &[f64],
+        _U: &mut [f64],
+        _n: usize,
+        _k: usize,
+        _j: usize,
+        _d: &[f64; 16],
+        _bad: &mut bool,
+    ) -> bool {
+        false
+    }
     /// x[r][c] = h[c][r] - a[r][c]: a 4 x 4 block of four rows of H read transposed, minus a
     /// register tile (LLVM builds the transposition from scalar loads and stores), and
     /// `bad` set if some entry of the block is beyond [`crate::qp::INFINITY`] ([`any_beyond`]).
@@ -150,6 +170,94 @@ impl Arith for Fused {
     #[inline(always)]
     fn sqrt(x: f64) -> f64 {
         x.sqrt()
+    }
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    unsafe fn solve_tile4<const C: usize>(
+        H: &[f64],
+        U: &mut [f64],
+        n: usize,
+        k: usize,
+        j: usize,
+        d: &[f64; 16],
+        bad: &mut bool,
+    ) -> bool {
+        use core::arch::x86_64::{
+            __m256d, _CMP_NLT_UQ, _mm256_and_pd, _mm256_castsi256_pd, _mm256_cmp_pd,
+            _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
+            _mm256_permute2f128_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd,
+            _mm256_storeu_pd, _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+        };
+        if C % 4 != 0 || C > 12 {
+            return false;
+        }
+        let (h, u) = (H.as_ptr(), U.as_mut_ptr());
+        // SAFETY: `Fused` is only instantiated inside the `avx2,fma` copies of the kernels,
+        // which `dispatch!` runs only on CPUs with both. The reads of H are of rows
+        // j..j+C < n, columns k..k+4 <= n; those of U of rows ..k, columns k..k+4 and
+        // j..j+C; the writes of rows k..k+4 <= n, columns j..j+C <= n: all below n * n
+        // (the caller's contract). Raw pointers, not slices: the bounds checks of the
+        // slices' rows are a fifth of the tile (LLVM does not see that they are the same
+        // check).
+        unsafe {
+            // H's block transposed, x[r][b] = H[j + 4b..][k + r], read before the products
+            // while the registers are free; |v| >= INFINITY or NaN (not less than,
+            // unordered) collected in one mask.
+            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+            let inf = _mm256_set1_pd(crate::qp::INFINITY);
+            let mut beyond = _mm256_setzero_pd();
+            let mut x = [[_mm256_setzero_pd(); 3]; 4];
+            for b in 0..C / 4 {
+                let r: [__m256d; 4] =
+                    core::array::from_fn(|i| _mm256_loadu_pd(h.add((j + 4 * b + i) * n + k)));
+                for v in r {
+                    let out = _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf);
+                    beyond = _mm256_or_pd(beyond, out);
+                }
+                let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+                let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+                let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+                let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+                x[0][b] = _mm256_permute2f128_pd::<0x20>(t0, t2);
+                x[1][b] = _mm256_permute2f128_pd::<0x20>(t1, t3);
+                x[2][b] = _mm256_permute2f128_pd::<0x31>(t0, t2);
+                x[3][b] = _mm256_permute2f128_pd::<0x31>(t1, t3);
+            }
+            *bad |= _mm256_movemask_pd(beyond) != 0;
+            // On the stack across the loop (else the register allocator spills accumulators
+            // inside it).
+            let mut x = core::hint::black_box(x);
+            // The products of rows ..k (the generic tile: its loop keeps the accumulators in
+            // registers, one written with intrinsics spills one of them).
+            let acc = tile::<Self, 4, C>(U, n, k, U, n, j, 0, k);
+            let acc: [[__m256d; 3]; 4] = core::array::from_fn(|r| {
+                core::array::from_fn(|b| {
+                    if b < C / 4 {
+                        _mm256_loadu_pd(acc[r][4 * b..].as_ptr())
+                    } else {
+                        _mm256_setzero_pd()
+                    }
+                })
+            });
+            // Minus the products, then the substitution of [`solve_tile`] (same order).
+            for r in 0..4 {
+                for b in 0..C / 4 {
+                    x[r][b] = _mm256_sub_pd(x[r][b], acc[r][b]);
+                }
+                for q in 0..r {
+                    let m = _mm256_set1_pd(-d[4 * q + r]);
+                    for b in 0..C / 4 {
+                        x[r][b] = _mm256_fmadd_pd(m, x[q][b], x[r][b]);
+                    }
+                }
+                let s = _mm256_set1_pd(d[4 * r + r]);
+                for b in 0..C / 4 {
+                    x[r][b] = _mm256_mul_pd(x[r][b], s);
+                    _mm256_storeu_pd(u.add((k + r) * n + j + 4 * b), x[r][b]);
+                }
+            }
+        }
+        true
     }
     #[inline(always)]
     #[allow(unsafe_code)]
@@ -408,6 +516,14 @@ fn solve_tile<M: Arith, const R: usize, const C: usize>(
     d: &[[f64; R]; R],
     bad: &mut bool,
 ) {
+    if let Ok(d4) = <&[f64; 16]>::try_from(d.as_flattened()) {
+        // SAFETY: the lengths are checked by `cholesky_in`, k + R <= n and j + C <= n by
+        // its loops, and R = 4 (d has 16 entries).
+        #[allow(unsafe_code)]
+        if unsafe { M::solve_tile4::<C>(H, U, n, k, j, d4, bad) } {
+            return;
+        }
+    }
     let acc = tile::<M, R, C>(U, n, k, U, n, j, 0, k);
     let mut x = [[0.0f64; C]; R];
     sub_block::<M, R, C>(H, n, k, j, &acc, &mut x, 0, bad);
@@ -644,6 +760,11 @@ fn cholesky_in<M: Arith>(
     // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
     // (an entry is loaded and stored once for all the rows above it, not once per panel),
     // the diagonal block is factored, and each tile is solved with it before it is stored.
+    // The contract of the vector kernels ([`Arith::solve_tile4`]).
+    assert!(
+        n.checked_mul(n)
+            .is_some_and(|nn| nn <= H.len() && nn <= U.len())
+    );
     let mut k = 0;
     let mut bad = false;
     while k < n {
@@ -814,7 +935,7 @@ pub mod bench {
     pub fn cholesky(H: &[f64], n: usize, U: &mut [f64], kernel: Kernel) -> bool {
         let f = match kernel {
             Kernel::Dispatched => super::cholesky(H, 0.0, n, U, 1e-14),
-            Kernel::Plain => super::cholesky_in::<Plain>(H, 0.0, n, U, 1e-14),
+            Kernel::Plain => super::cholesky_in::<Plain>(H, 0.0, n, U, 1e-14).0,
             Kernel::PreviousDispatched => super::previous_cholesky(H, 0.0, n, U, 1e-14),
             Kernel::PreviousPlain => previous::cholesky_in::<Plain>(H, 0.0, n, U, 1e-14),
         };
