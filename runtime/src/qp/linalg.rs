@@ -76,6 +76,25 @@ trait Arith {
     ) -> bool {
         false
     }
+    /// [`factor_head`] of four rows and C = 4, 8 or 12 columns in vector registers, None if
+    /// this arithmetic has no such kernel (else nothing is done).
+    ///
+    /// # Safety
+    ///
+    /// As [`Arith::solve_tile4`] with j = k.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    unsafe fn factor_head4<const C: usize>(
+        _H: &[f64],
+        _shift: f64,
+        _U: &mut [f64],
+        _n: usize,
+        _k: usize,
+        _pivot_tol: f64,
+        _bad: &mut bool,
+    ) -> Option<Result<[[f64; 4]; 4], Factor>> {
+        None
+    }
     /// x[r][c] = h[c][r] - a[r][c]: a 4 x 4 block of four rows of H read transposed, minus a
     /// register tile (LLVM builds the transposition from scalar loads and stores), and
     /// `bad` set if some entry of the block is beyond [`crate::qp::INFINITY`] ([`any_beyond`]).
@@ -188,7 +207,7 @@ impl Arith for Fused {
             _mm256_permute2f128_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd,
             _mm256_storeu_pd, _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
         };
-        if C % 4 != 0 || C > 12 {
+        if !C.is_multiple_of(4) || C > 12 {
             return false;
         }
         let (h, u) = (H.as_ptr(), U.as_mut_ptr());
@@ -261,6 +280,110 @@ impl Arith for Fused {
     }
     #[inline(always)]
     #[allow(unsafe_code)]
+    unsafe fn factor_head4<const C: usize>(
+        H: &[f64],
+        shift: f64,
+        U: &mut [f64],
+        n: usize,
+        k: usize,
+        pivot_tol: f64,
+        bad: &mut bool,
+    ) -> Option<Result<[[f64; 4]; 4], Factor>> {
+        use core::arch::x86_64::{
+            __m256d, _CMP_NLT_UQ, _mm256_add_pd, _mm256_and_pd, _mm256_blend_pd,
+            _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_maskload_pd,
+            _mm256_maskstore_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_set_epi64x,
+            _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
+        };
+        if !C.is_multiple_of(4) || C > 12 {
+            return None;
+        }
+        let (h, u) = (H.as_ptr(), U.as_mut_ptr());
+        // SAFETY: as in `solve_tile4` (rows k..k+C of H, columns k..k+4; rows k..k+4 of U,
+        // columns k..k+C). The diagonal block of H is read and that of U written under
+        // masks: lanes left of the diagonal of U's rows, right of it in H's, are neither
+        // read nor written (the masked-out lanes of `vmaskmovpd` are not accessed).
+        unsafe {
+            let lanes_from = |r: i64| {
+                _mm256_set_epi64x(
+                    -1,
+                    -((r <= 2) as i64),
+                    -((r <= 1) as i64),
+                    -((r == 0) as i64),
+                )
+            };
+            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+            let inf = _mm256_set1_pd(crate::qp::INFINITY);
+            let mut beyond = _mm256_setzero_pd();
+            let mut x = [[_mm256_setzero_pd(); 3]; 4];
+            // The diagonal block: H[k + c][k..=k + c] (the lanes right of the diagonal
+            // zero), transposed, the shift on the diagonal.
+            let mut hd = [_mm256_setzero_pd(); 4];
+            for (c, hd) in hd.iter_mut().enumerate() {
+                let upto = _mm256_set_epi64x(
+                    -((c == 3) as i64),
+                    -((c >= 2) as i64),
+                    -((c >= 1) as i64),
+                    -1,
+                );
+                *hd = _mm256_maskload_pd(h.add((k + c) * n + k), upto);
+            }
+            let t = transpose4(hd);
+            let sh = _mm256_set1_pd(shift);
+            x[0][0] = _mm256_blend_pd::<0b0001>(t[0], _mm256_add_pd(t[0], sh));
+            x[1][0] = _mm256_blend_pd::<0b0010>(t[1], _mm256_add_pd(t[1], sh));
+            x[2][0] = _mm256_blend_pd::<0b0100>(t[2], _mm256_add_pd(t[2], sh));
+            x[3][0] = _mm256_blend_pd::<0b1000>(t[3], _mm256_add_pd(t[3], sh));
+            for v in hd {
+                beyond = _mm256_or_pd(
+                    beyond,
+                    _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf),
+                );
+            }
+            for b in 1..C / 4 {
+                let r: [__m256d; 4] =
+                    core::array::from_fn(|i| _mm256_loadu_pd(h.add((k + 4 * b + i) * n + k)));
+                for v in r {
+                    beyond = _mm256_or_pd(
+                        beyond,
+                        _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf),
+                    );
+                }
+                let t = transpose4(r);
+                for r in 0..4 {
+                    x[r][b] = t[r];
+                }
+            }
+            *bad |= _mm256_movemask_pd(beyond) != 0;
+            let mut x = core::hint::black_box(x);
+            // Through the stack, as in `factor_head` (else LLVM schedules the tile's loop
+            // with four broadcasts live and spills an accumulator).
+            let acc = core::hint::black_box(tile::<Self, 4, C>(U, n, k, U, n, k, 0, k));
+            for r in 0..4 {
+                for b in 0..C / 4 {
+                    x[r][b] = _mm256_sub_pd(x[r][b], _mm256_loadu_pd(acc[r][4 * b..].as_ptr()));
+                }
+            }
+            let mut d = [[0.0f64; 4]; 4];
+            if let Err(f) = head_pivot::<C, 0>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)
+                .and_then(|()| head_pivot::<C, 1>(H, shift, U, n, k, pivot_tol, &mut x, &mut d))
+                .and_then(|()| head_pivot::<C, 2>(H, shift, U, n, k, pivot_tol, &mut x, &mut d))
+                .and_then(|()| head_pivot::<C, 3>(H, shift, U, n, k, pivot_tol, &mut x, &mut d))
+            {
+                return Some(Err(f));
+            }
+            for r in 0..4 {
+                let row = u.add((k + r) * n + k);
+                _mm256_maskstore_pd(row, lanes_from(r as i64), x[r][0]);
+                for b in 1..C / 4 {
+                    _mm256_storeu_pd(row.add(4 * b), x[r][b]);
+                }
+            }
+            Some(Ok(d))
+        }
+    }
+    #[inline(always)]
+    #[allow(unsafe_code)]
     fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
         use core::arch::x86_64::{
             _CMP_NLT_UQ, _mm256_and_pd, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_loadu_pd,
@@ -303,6 +426,90 @@ impl Arith for Fused {
         }
         x
     }
+}
+
+/// The rows of a 4 x 4 block transposed (its columns).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+#[allow(unsafe_code)]
+fn transpose4(r: [core::arch::x86_64::__m256d; 4]) -> [core::arch::x86_64::__m256d; 4] {
+    use core::arch::x86_64::{_mm256_permute2f128_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd};
+    // SAFETY: only inlined into the `avx2,fma` copies of the kernels (see `Fused`).
+    unsafe {
+        // (r0[0] r1[0] r0[2] r1[2]), (r0[1] r1[1] r0[3] r1[3]) and the same of r2, r3.
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+}
+
+/// Row P of the block of [`Fused::factor_head4`], as [`pivot`] (the same operations on
+/// every lane; the lanes left of P are neither used nor stored).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+#[allow(unsafe_code)]
+fn head_pivot<const C: usize, const P: usize>(
+    H: &[f64],
+    shift: f64,
+    U: &mut [f64],
+    n: usize,
+    k: usize,
+    pivot_tol: f64,
+    x: &mut [[core::arch::x86_64::__m256d; 3]; 4],
+    d: &mut [[f64; 4]; 4],
+) -> Result<(), Factor> {
+    use core::arch::x86_64::{
+        _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
+    };
+    // SAFETY: only inlined into the `avx2,fma` copies of the kernels (see `Fused`); the
+    // loads and stores are of local arrays of four.
+    unsafe {
+        let lanes = |v| {
+            let mut a = [0.0f64; 4];
+            _mm256_storeu_pd(a.as_mut_ptr(), v);
+            a
+        };
+        for q in 0..P {
+            let a = _mm256_set1_pd(-lanes(x[q][0])[P]);
+            for b in 0..C / 4 {
+                x[P][b] = _mm256_fmadd_pd(a, x[q][b], x[P][b]);
+            }
+        }
+        let hii = H[(k + P) * n + k + P] + shift;
+        let s = lanes(x[P][0])[P];
+        if s <= pivot_tol * hii.abs() || s.is_nan() {
+            let rows: [[f64; C]; 4] =
+                core::array::from_fn(|r| core::array::from_fn(|c| lanes(x[r][c / 4])[c % 4]));
+            return Err(pivot_failure::<Fused, 4, C>(
+                H, shift, U, n, k, P, s, hii, &rows, d,
+            ));
+        }
+        let inv = Fused::sqrt(s) * (1.0 / s);
+        let inv = if inv.is_finite() {
+            inv
+        } else {
+            1.0 / Fused::sqrt(s)
+        };
+        let m = _mm256_set1_pd(inv);
+        for b in 0..C / 4 {
+            x[P][b] = _mm256_mul_pd(x[P][b], m);
+        }
+        // Lanes P.. are row P of the factor (1/L on the diagonal); those left of it zeroed,
+        // as in `factor_head`'s `d`.
+        let mut row = lanes(x[P][0]);
+        row[..P].fill(0.0);
+        row[P] = inv;
+        x[P][0] = _mm256_loadu_pd(row.as_ptr());
+        d[P] = row;
+    }
+    Ok(())
 }
 
 /// The CPU has AVX2 and FMA (detected once by std, then a cached load).
@@ -585,6 +792,13 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     pivot_tol: f64,
     bad: &mut bool,
 ) -> Result<[[f64; R]; R], Factor> {
+    if R == 4 {
+        // SAFETY: as in `solve_tile`.
+        #[allow(unsafe_code)]
+        if let Some(f) = unsafe { M::factor_head4::<C>(H, shift, U, n, k, pivot_tol, bad) } {
+            return f.map(|d| core::array::from_fn(|q| core::array::from_fn(|r| d[q][r])));
+        }
+    }
     let acc = tile::<M, R, C>(U, n, k, U, n, k, 0, k);
     // The entries below the diagonal are not needed, which leaves LLVM a ragged set of
     // lanes it vectorizes badly (scalar multiply-adds and shuffles in the loop); kept (in a
