@@ -226,9 +226,15 @@ impl Arith for Fused {
             let inf = _mm256_set1_pd(crate::qp::INFINITY);
             let mut beyond = _mm256_setzero_pd();
             let mut x = [[_mm256_setzero_pd(); 3]; 4];
+            // Row j + 4b + i of H from column k, by one pointer stepping a row at a time
+            // (wrapping: the step after the last row may leave H; it is not read).
+            let mut row = h.add(j * n + k);
             for b in 0..C / 4 {
-                let r: [__m256d; 4] =
-                    core::array::from_fn(|i| _mm256_loadu_pd(h.add((j + 4 * b + i) * n + k)));
+                let r: [__m256d; 4] = core::array::from_fn(|_| {
+                    let v = _mm256_loadu_pd(row);
+                    row = row.wrapping_add(n);
+                    v
+                });
                 for v in r {
                     let out = _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf);
                     beyond = _mm256_or_pd(beyond, out);
@@ -340,9 +346,15 @@ impl Arith for Fused {
                     _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf),
                 );
             }
+            // Row k + 4b + i of H from column k, by one pointer stepping a row at a time
+            // (wrapping: the step after the last row may leave H; it is not read).
+            let mut row = h.add((k + 4) * n + k);
             for b in 1..C / 4 {
-                let r: [__m256d; 4] =
-                    core::array::from_fn(|i| _mm256_loadu_pd(h.add((k + 4 * b + i) * n + k)));
+                let r: [__m256d; 4] = core::array::from_fn(|_| {
+                    let v = _mm256_loadu_pd(row);
+                    row = row.wrapping_add(n);
+                    v
+                });
                 for v in r {
                     beyond = _mm256_or_pd(
                         beyond,
