@@ -296,44 +296,37 @@ impl Arith for Fused {
         bad: &mut bool,
     ) -> Option<Result<[[f64; 4]; 4], Factor>> {
         use core::arch::x86_64::{
-            __m256d, _CMP_NLT_UQ, _mm256_add_pd, _mm256_and_pd, _mm256_blend_pd,
-            _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_maskload_pd,
-            _mm256_maskstore_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_set_epi64x,
-            _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
+            __m256d, _CMP_NLT_UQ, _mm_load_sd, _mm_loadu_pd, _mm_storeh_pd, _mm_storeu_pd,
+            _mm256_add_pd, _mm256_and_pd, _mm256_blend_pd, _mm256_castpd256_pd128,
+            _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_extractf128_pd, _mm256_insertf128_pd,
+            _mm256_loadu_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd,
+            _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_zextpd128_pd256,
         };
         if !C.is_multiple_of(4) || C > 12 {
             return None;
         }
         let (h, u) = (H.as_ptr(), U.as_mut_ptr());
         // SAFETY: as in `solve_tile4` (rows k..k+C of H, columns k..k+4; rows k..k+4 of U,
-        // columns k..k+C). The diagonal block of H is read and that of U written under
-        // masks: lanes left of the diagonal of U's rows, right of it in H's, are neither
-        // read nor written (the masked-out lanes of `vmaskmovpd` are not accessed).
+        // columns k..k+C). In the diagonal block only H's lower triangle is read and U's
+        // upper one written (loads and stores of one, two and four lanes; `vmaskmovpd`
+        // would do, but its stores are slow on AMD's cores).
         unsafe {
-            let lanes_from = |r: i64| {
-                _mm256_set_epi64x(
-                    -1,
-                    -((r <= 2) as i64),
-                    -((r <= 1) as i64),
-                    -((r == 0) as i64),
-                )
-            };
             let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
             let inf = _mm256_set1_pd(crate::qp::INFINITY);
             let mut beyond = _mm256_setzero_pd();
             let mut x = [[_mm256_setzero_pd(); 3]; 4];
             // The diagonal block: H[k + c][k..=k + c] (the lanes right of the diagonal
             // zero), transposed, the shift on the diagonal.
-            let mut hd = [_mm256_setzero_pd(); 4];
-            for (c, hd) in hd.iter_mut().enumerate() {
-                let upto = _mm256_set_epi64x(
-                    -((c == 3) as i64),
-                    -((c >= 2) as i64),
-                    -((c >= 1) as i64),
-                    -1,
-                );
-                *hd = _mm256_maskload_pd(h.add((k + c) * n + k), upto);
-            }
+            let d0 = h.add(k * n + k);
+            let hd = [
+                _mm256_zextpd128_pd256(_mm_load_sd(d0)),
+                _mm256_zextpd128_pd256(_mm_loadu_pd(d0.add(n))),
+                _mm256_insertf128_pd::<1>(
+                    _mm256_zextpd128_pd256(_mm_loadu_pd(d0.add(2 * n))),
+                    _mm_load_sd(d0.add(2 * n + 2)),
+                ),
+                _mm256_loadu_pd(d0.add(3 * n)),
+            ];
             let t = transpose4(hd);
             let sh = _mm256_set1_pd(shift);
             x[0][0] = _mm256_blend_pd::<0b0001>(t[0], _mm256_add_pd(t[0], sh));
@@ -384,9 +377,21 @@ impl Arith for Fused {
             {
                 return Some(Err(f));
             }
+            // Lanes r.. of the diagonal block's row r.
+            let row = u.add(k * n + k);
+            let (lo1, hi1) = (
+                _mm256_castpd256_pd128(x[1][0]),
+                _mm256_extractf128_pd::<1>(x[1][0]),
+            );
+            let hi2 = _mm256_extractf128_pd::<1>(x[2][0]);
+            let hi3 = _mm256_extractf128_pd::<1>(x[3][0]);
+            _mm256_storeu_pd(row, x[0][0]);
+            _mm_storeh_pd(row.add(n + 1), lo1);
+            _mm_storeu_pd(row.add(n + 2), hi1);
+            _mm_storeu_pd(row.add(2 * n + 2), hi2);
+            _mm_storeh_pd(row.add(3 * n + 3), hi3);
             for r in 0..4 {
                 let row = u.add((k + r) * n + k);
-                _mm256_maskstore_pd(row, lanes_from(r as i64), x[r][0]);
                 for b in 1..C / 4 {
                     _mm256_storeu_pd(row.add(4 * b), x[r][b]);
                 }
