@@ -96,8 +96,9 @@ trait Arith {
         None
     }
     /// x[r][c] = h[c][r] - a[r][c]: a 4 x 4 block of four rows of H read transposed, minus a
-    /// register tile (LLVM builds the transposition from scalar loads and stores), and
-    /// `bad` set if some entry of the block is beyond [`crate::qp::INFINITY`] ([`any_beyond`]).
+    /// register tile, and `bad` set if some entry of the block is beyond
+    /// [`crate::qp::INFINITY`] ([`any_beyond`]). (The tiles of four rows of [`Fused`] are
+    /// [`Arith::solve_tile4`] and [`Arith::factor_head4`].)
     #[inline(always)]
     fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
         for row in h {
@@ -202,10 +203,8 @@ impl Arith for Fused {
         bad: &mut bool,
     ) -> bool {
         use core::arch::x86_64::{
-            __m256d, _CMP_NLT_UQ, _mm256_and_pd, _mm256_castsi256_pd, _mm256_cmp_pd,
-            _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd,
-            _mm256_permute2f128_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd,
-            _mm256_storeu_pd, _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+            __m256d, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd,
+            _mm256_or_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
         };
         if !C.is_multiple_of(4) || C > 12 {
             return false;
@@ -220,10 +219,7 @@ impl Arith for Fused {
         // check).
         unsafe {
             // H's block transposed, x[r][b] = H[j + 4b..][k + r], read before the products
-            // while the registers are free; |v| >= INFINITY or NaN (not less than,
-            // unordered) collected in one mask.
-            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
-            let inf = _mm256_set1_pd(crate::qp::INFINITY);
+            // while the registers are free; the check's lanes collected in one mask.
             let mut beyond = _mm256_setzero_pd();
             let mut x = [[_mm256_setzero_pd(); 3]; 4];
             // Row j + 4b + i of H from column k, by one pointer stepping a row at a time
@@ -236,17 +232,11 @@ impl Arith for Fused {
                     v
                 });
                 for v in r {
-                    let out = _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf);
-                    beyond = _mm256_or_pd(beyond, out);
+                    beyond = _mm256_or_pd(beyond, beyond_infinity(v));
                 }
-                let t0 = _mm256_unpacklo_pd(r[0], r[1]);
-                let t1 = _mm256_unpackhi_pd(r[0], r[1]);
-                let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-                let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-                x[0][b] = _mm256_permute2f128_pd::<0x20>(t0, t2);
-                x[1][b] = _mm256_permute2f128_pd::<0x20>(t1, t3);
-                x[2][b] = _mm256_permute2f128_pd::<0x31>(t0, t2);
-                x[3][b] = _mm256_permute2f128_pd::<0x31>(t1, t3);
+                for (xr, t) in x.iter_mut().zip(transpose4(r)) {
+                    xr[b] = t;
+                }
             }
             *bad |= _mm256_movemask_pd(beyond) != 0;
             // On the stack across the loop (else the register allocator spills accumulators
@@ -296,11 +286,10 @@ impl Arith for Fused {
         bad: &mut bool,
     ) -> Option<Result<[[f64; 4]; 4], Factor>> {
         use core::arch::x86_64::{
-            __m256d, _CMP_NLT_UQ, _mm_load_sd, _mm_loadu_pd, _mm_storeh_pd, _mm_storeu_pd,
-            _mm256_add_pd, _mm256_and_pd, _mm256_blend_pd, _mm256_castpd256_pd128,
-            _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_extractf128_pd, _mm256_insertf128_pd,
-            _mm256_loadu_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_set1_epi64x, _mm256_set1_pd,
-            _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_zextpd128_pd256,
+            __m256d, _mm_load_sd, _mm_loadu_pd, _mm_storeh_pd, _mm_storeu_pd, _mm256_add_pd,
+            _mm256_blend_pd, _mm256_castpd256_pd128, _mm256_extractf128_pd, _mm256_insertf128_pd,
+            _mm256_loadu_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_set1_pd, _mm256_setzero_pd,
+            _mm256_storeu_pd, _mm256_sub_pd, _mm256_zextpd128_pd256,
         };
         if !C.is_multiple_of(4) || C > 12 {
             return None;
@@ -311,8 +300,6 @@ impl Arith for Fused {
         // upper one written (loads and stores of one, two and four lanes; `vmaskmovpd`
         // would do, but its stores are slow on AMD's cores).
         unsafe {
-            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
-            let inf = _mm256_set1_pd(crate::qp::INFINITY);
             let mut beyond = _mm256_setzero_pd();
             let mut x = [[_mm256_setzero_pd(); 3]; 4];
             // The diagonal block: H[k + c][k..=k + c] (the lanes right of the diagonal
@@ -334,14 +321,11 @@ impl Arith for Fused {
             x[2][0] = _mm256_blend_pd::<0b0100>(t[2], _mm256_add_pd(t[2], sh));
             x[3][0] = _mm256_blend_pd::<0b1000>(t[3], _mm256_add_pd(t[3], sh));
             for v in hd {
-                beyond = _mm256_or_pd(
-                    beyond,
-                    _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf),
-                );
+                beyond = _mm256_or_pd(beyond, beyond_infinity(v));
             }
             // Row k + 4b + i of H from column k, by one pointer stepping a row at a time
             // (wrapping: the step after the last row may leave H; it is not read).
-            let mut row = h.add((k + 4) * n + k);
+            let mut row = h.wrapping_add((k + 4) * n + k);
             for b in 1..C / 4 {
                 let r: [__m256d; 4] = core::array::from_fn(|_| {
                     let v = _mm256_loadu_pd(row);
@@ -349,10 +333,7 @@ impl Arith for Fused {
                     v
                 });
                 for v in r {
-                    beyond = _mm256_or_pd(
-                        beyond,
-                        _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf),
-                    );
+                    beyond = _mm256_or_pd(beyond, beyond_infinity(v));
                 }
                 let t = transpose4(r);
                 for r in 0..4 {
@@ -399,49 +380,22 @@ impl Arith for Fused {
             Some(Ok(d))
         }
     }
-    #[inline(always)]
-    #[allow(unsafe_code)]
-    fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
-        use core::arch::x86_64::{
-            _CMP_NLT_UQ, _mm256_and_pd, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_loadu_pd,
-            _mm256_movemask_pd, _mm256_or_pd, _mm256_permute2f128_pd, _mm256_set1_epi64x,
-            _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_unpackhi_pd,
-            _mm256_unpacklo_pd,
-        };
-        let mut x = [[0.0f64; 4]; 4];
-        // SAFETY: `Fused` is only instantiated inside the `avx2,fma` copies of the kernels,
-        // which `dispatch!` runs only on CPUs with both (the intrinsics need AVX); the loads
-        // and stores are of whole arrays of four. Intrinsics are the only way: from the safe
-        // form above LLVM emits four scalar loads and stores per column (a sixth of the
-        // factorization at n = 60) and packs the sixteen comparisons of the check to bytes.
-        unsafe {
-            let r = h.map(|h| _mm256_loadu_pd(h.as_ptr()));
-            // |v| >= INFINITY or NaN (not less than, unordered), one mask for the block.
-            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
-            let inf = _mm256_set1_pd(crate::qp::INFINITY);
-            let beyond = |v| _mm256_cmp_pd::<_CMP_NLT_UQ>(_mm256_and_pd(v, abs), inf);
-            let m = _mm256_or_pd(
-                _mm256_or_pd(beyond(r[0]), beyond(r[1])),
-                _mm256_or_pd(beyond(r[2]), beyond(r[3])),
-            );
-            *bad |= _mm256_movemask_pd(m) != 0;
-            // (h0[0] h1[0] h0[2] h1[2]), (h0[1] h1[1] h0[3] h1[3]) and the same of h2, h3.
-            let t0 = _mm256_unpacklo_pd(r[0], r[1]);
-            let t1 = _mm256_unpackhi_pd(r[0], r[1]);
-            let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-            let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-            let c = [
-                _mm256_permute2f128_pd::<0x20>(t0, t2),
-                _mm256_permute2f128_pd::<0x20>(t1, t3),
-                _mm256_permute2f128_pd::<0x31>(t0, t2),
-                _mm256_permute2f128_pd::<0x31>(t1, t3),
-            ];
-            for r in 0..4 {
-                let v = _mm256_sub_pd(c[r], _mm256_loadu_pd(a[r].as_ptr()));
-                _mm256_storeu_pd(x[r].as_mut_ptr(), v);
-            }
-        }
-        x
+}
+
+/// All ones in the lanes of v beyond [`crate::qp::INFINITY`], |v| >= INFINITY or NaN (not
+/// less than, unordered): [`below_infinity`] on four lanes.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+#[allow(unsafe_code)]
+fn beyond_infinity(v: core::arch::x86_64::__m256d) -> core::arch::x86_64::__m256d {
+    use core::arch::x86_64::{
+        _CMP_NLT_UQ, _mm256_and_pd, _mm256_castsi256_pd, _mm256_cmp_pd, _mm256_set1_epi64x,
+        _mm256_set1_pd,
+    };
+    // SAFETY: only inlined into the `avx2,fma` copies of the kernels (see `Fused`).
+    unsafe {
+        let abs = _mm256_and_pd(v, _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX)));
+        _mm256_cmp_pd::<_CMP_NLT_UQ>(abs, _mm256_set1_pd(crate::qp::INFINITY))
     }
 }
 
@@ -832,9 +786,9 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     }
     sub_block::<M, R, C>(H, n, k, k, &acc, &mut x, R, bad);
     let mut d = [[0.0f64; R]; R];
-    // One pivot at a time, each row with a constant index (the loops over its columns
-    // unrolled, the block in registers: with the pivot a loop variable LLVM keeps the block
-    // on the stack and loops over it).
+    // One pivot at a time (R <= BLOCK = 4), each row with a constant index (the loops over
+    // its columns unrolled, the block in registers: with the pivot a loop variable LLVM
+    // keeps the block on the stack and loops over it).
     pivot::<M, R, C, 0>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
     pivot::<M, R, C, 1>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
     pivot::<M, R, C, 2>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)?;
