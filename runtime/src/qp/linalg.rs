@@ -76,29 +76,9 @@ trait Arith {
     ) -> bool {
         false
     }
-    /// [`factor_head`] of four rows and C = 4, 8 or 12 columns in vector registers, None if
-    /// this arithmetic has no such kernel (else nothing is done).
-    ///
-    /// # Safety
-    ///
-    /// As [`Arith::solve_tile4`] with j = k.
-    #[inline(always)]
-    #[allow(unsafe_code)]
-    unsafe fn factor_head4<const C: usize>(
-        _H: &[f64],
-        _shift: f64,
-        _U: &mut [f64],
-        _n: usize,
-        _k: usize,
-        _pivot_tol: f64,
-        _bad: &mut bool,
-    ) -> Option<Result<[[f64; 4]; 4], Factor>> {
-        None
-    }
     /// x[r][c] = h[c][r] - a[r][c]: a 4 x 4 block of four rows of H read transposed, minus a
     /// register tile, and `bad` set if some entry of the block is beyond
-    /// [`crate::qp::INFINITY`] ([`any_beyond`]). (The tiles of four rows of [`Fused`] are
-    /// [`Arith::solve_tile4`] and [`Arith::factor_head4`].)
+    /// [`crate::qp::INFINITY`] ([`any_beyond`]).
     #[inline(always)]
     fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
         for row in h {
@@ -222,15 +202,9 @@ impl Arith for Fused {
             // while the registers are free; the check's lanes collected in one mask.
             let mut beyond = _mm256_setzero_pd();
             let mut x = [[_mm256_setzero_pd(); 3]; 4];
-            // Row j + 4b + i of H from column k, by one pointer stepping a row at a time
-            // (wrapping: the step after the last row may leave H; it is not read).
-            let mut row = h.add(j * n + k);
             for b in 0..C / 4 {
-                let r: [__m256d; 4] = core::array::from_fn(|_| {
-                    let v = _mm256_loadu_pd(row);
-                    row = row.wrapping_add(n);
-                    v
-                });
+                let r: [__m256d; 4] =
+                    core::array::from_fn(|i| _mm256_loadu_pd(h.add((j + 4 * b + i) * n + k)));
                 for v in r {
                     beyond = _mm256_or_pd(beyond, beyond_infinity(v));
                 }
@@ -276,109 +250,29 @@ impl Arith for Fused {
     }
     #[inline(always)]
     #[allow(unsafe_code)]
-    unsafe fn factor_head4<const C: usize>(
-        H: &[f64],
-        shift: f64,
-        U: &mut [f64],
-        n: usize,
-        k: usize,
-        pivot_tol: f64,
-        bad: &mut bool,
-    ) -> Option<Result<[[f64; 4]; 4], Factor>> {
+    fn sub_transposed(h: [&[f64; 4]; 4], a: [[f64; 4]; 4], bad: &mut bool) -> [[f64; 4]; 4] {
         use core::arch::x86_64::{
-            __m256d, _mm_load_sd, _mm_loadu_pd, _mm_storeh_pd, _mm_storeu_pd, _mm256_add_pd,
-            _mm256_blend_pd, _mm256_castpd256_pd128, _mm256_extractf128_pd, _mm256_insertf128_pd,
-            _mm256_loadu_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_set1_pd, _mm256_setzero_pd,
-            _mm256_storeu_pd, _mm256_sub_pd, _mm256_zextpd128_pd256,
+            _mm256_loadu_pd, _mm256_movemask_pd, _mm256_or_pd, _mm256_storeu_pd, _mm256_sub_pd,
         };
-        if !C.is_multiple_of(4) || C > 12 {
-            return None;
-        }
-        let (h, u) = (H.as_ptr(), U.as_mut_ptr());
-        // SAFETY: as in `solve_tile4` (rows k..k+C of H, columns k..k+4; rows k..k+4 of U,
-        // columns k..k+C). In the diagonal block only H's lower triangle is read and U's
-        // upper one written (loads and stores of one, two and four lanes; `vmaskmovpd`
-        // would do, but its stores are slow on AMD's cores).
+        let mut x = [[0.0f64; 4]; 4];
+        // SAFETY: `Fused` is only instantiated inside the `avx2,fma` copies of the kernels,
+        // which `dispatch!` runs only on CPUs with both (the intrinsics need AVX); the loads
+        // and stores are of whole arrays of four. Intrinsics are the only way: from the safe
+        // form above LLVM emits four scalar loads and stores per column (a sixth of the
+        // factorization at n = 60) and packs the sixteen comparisons of the check to bytes.
         unsafe {
-            let mut beyond = _mm256_setzero_pd();
-            let mut x = [[_mm256_setzero_pd(); 3]; 4];
-            // The diagonal block: H[k + c][k..=k + c] (the lanes right of the diagonal
-            // zero), transposed, the shift on the diagonal.
-            let d0 = h.add(k * n + k);
-            let hd = [
-                _mm256_zextpd128_pd256(_mm_load_sd(d0)),
-                _mm256_zextpd128_pd256(_mm_loadu_pd(d0.add(n))),
-                _mm256_insertf128_pd::<1>(
-                    _mm256_zextpd128_pd256(_mm_loadu_pd(d0.add(2 * n))),
-                    _mm_load_sd(d0.add(2 * n + 2)),
-                ),
-                _mm256_loadu_pd(d0.add(3 * n)),
-            ];
-            let t = transpose4(hd);
-            let sh = _mm256_set1_pd(shift);
-            x[0][0] = _mm256_blend_pd::<0b0001>(t[0], _mm256_add_pd(t[0], sh));
-            x[1][0] = _mm256_blend_pd::<0b0010>(t[1], _mm256_add_pd(t[1], sh));
-            x[2][0] = _mm256_blend_pd::<0b0100>(t[2], _mm256_add_pd(t[2], sh));
-            x[3][0] = _mm256_blend_pd::<0b1000>(t[3], _mm256_add_pd(t[3], sh));
-            for v in hd {
-                beyond = _mm256_or_pd(beyond, beyond_infinity(v));
-            }
-            // Row k + 4b + i of H from column k, by one pointer stepping a row at a time
-            // (wrapping: the step after the last row may leave H; it is not read).
-            let mut row = h.wrapping_add((k + 4) * n + k);
-            for b in 1..C / 4 {
-                let r: [__m256d; 4] = core::array::from_fn(|_| {
-                    let v = _mm256_loadu_pd(row);
-                    row = row.wrapping_add(n);
-                    v
-                });
-                for v in r {
-                    beyond = _mm256_or_pd(beyond, beyond_infinity(v));
-                }
-                let t = transpose4(r);
-                for r in 0..4 {
-                    x[r][b] = t[r];
-                }
-            }
-            *bad |= _mm256_movemask_pd(beyond) != 0;
-            let mut x = core::hint::black_box(x);
-            // Through the stack, as in `factor_head` (else LLVM schedules the tile's loop
-            // with four broadcasts live and spills an accumulator).
-            let acc = core::hint::black_box(tile::<Self, 4, C>(U, n, k, U, n, k, 0, k));
-            for r in 0..4 {
-                for b in 0..C / 4 {
-                    x[r][b] = _mm256_sub_pd(x[r][b], _mm256_loadu_pd(acc[r][4 * b..].as_ptr()));
-                }
-            }
-            let mut d = [[0.0f64; 4]; 4];
-            if let Err(f) = head_pivot::<C, 0>(H, shift, U, n, k, pivot_tol, &mut x, &mut d)
-                .and_then(|()| head_pivot::<C, 1>(H, shift, U, n, k, pivot_tol, &mut x, &mut d))
-                .and_then(|()| head_pivot::<C, 2>(H, shift, U, n, k, pivot_tol, &mut x, &mut d))
-                .and_then(|()| head_pivot::<C, 3>(H, shift, U, n, k, pivot_tol, &mut x, &mut d))
-            {
-                return Some(Err(f));
-            }
-            // Lanes r.. of the diagonal block's row r.
-            let row = u.add(k * n + k);
-            let (lo1, hi1) = (
-                _mm256_castpd256_pd128(x[1][0]),
-                _mm256_extractf128_pd::<1>(x[1][0]),
+            let r = h.map(|h| _mm256_loadu_pd(h.as_ptr()));
+            let m = _mm256_or_pd(
+                _mm256_or_pd(beyond_infinity(r[0]), beyond_infinity(r[1])),
+                _mm256_or_pd(beyond_infinity(r[2]), beyond_infinity(r[3])),
             );
-            let hi2 = _mm256_extractf128_pd::<1>(x[2][0]);
-            let hi3 = _mm256_extractf128_pd::<1>(x[3][0]);
-            _mm256_storeu_pd(row, x[0][0]);
-            _mm_storeh_pd(row.add(n + 1), lo1);
-            _mm_storeu_pd(row.add(n + 2), hi1);
-            _mm_storeu_pd(row.add(2 * n + 2), hi2);
-            _mm_storeh_pd(row.add(3 * n + 3), hi3);
-            for r in 0..4 {
-                let row = u.add((k + r) * n + k);
-                for b in 1..C / 4 {
-                    _mm256_storeu_pd(row.add(4 * b), x[r][b]);
-                }
+            *bad |= _mm256_movemask_pd(m) != 0;
+            for (xr, (c, a)) in x.iter_mut().zip(transpose4(r).into_iter().zip(a)) {
+                let v = _mm256_sub_pd(c, _mm256_loadu_pd(a.as_ptr()));
+                _mm256_storeu_pd(xr.as_mut_ptr(), v);
             }
-            Some(Ok(d))
         }
+        x
     }
 }
 
@@ -419,68 +313,6 @@ fn transpose4(r: [core::arch::x86_64::__m256d; 4]) -> [core::arch::x86_64::__m25
             _mm256_permute2f128_pd::<0x31>(t1, t3),
         ]
     }
-}
-
-/// Row P of the block of [`Fused::factor_head4`], as [`pivot`] (the same operations on
-/// every lane; the lanes left of P are neither used nor stored).
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[inline(always)]
-#[allow(unsafe_code)]
-fn head_pivot<const C: usize, const P: usize>(
-    H: &[f64],
-    shift: f64,
-    U: &mut [f64],
-    n: usize,
-    k: usize,
-    pivot_tol: f64,
-    x: &mut [[core::arch::x86_64::__m256d; 3]; 4],
-    d: &mut [[f64; 4]; 4],
-) -> Result<(), Factor> {
-    use core::arch::x86_64::{
-        _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
-    };
-    // SAFETY: only inlined into the `avx2,fma` copies of the kernels (see `Fused`); the
-    // loads and stores are of local arrays of four.
-    unsafe {
-        let lanes = |v| {
-            let mut a = [0.0f64; 4];
-            _mm256_storeu_pd(a.as_mut_ptr(), v);
-            a
-        };
-        for q in 0..P {
-            let a = _mm256_set1_pd(-lanes(x[q][0])[P]);
-            for b in 0..C / 4 {
-                x[P][b] = _mm256_fmadd_pd(a, x[q][b], x[P][b]);
-            }
-        }
-        let hii = H[(k + P) * n + k + P] + shift;
-        let s = lanes(x[P][0])[P];
-        if s <= pivot_tol * hii.abs() || s.is_nan() {
-            let rows: [[f64; C]; 4] =
-                core::array::from_fn(|r| core::array::from_fn(|c| lanes(x[r][c / 4])[c % 4]));
-            return Err(pivot_failure::<Fused, 4, C>(
-                H, shift, U, n, k, P, s, hii, &rows, d,
-            ));
-        }
-        let inv = Fused::sqrt(s) * (1.0 / s);
-        let inv = if inv.is_finite() {
-            inv
-        } else {
-            1.0 / Fused::sqrt(s)
-        };
-        let m = _mm256_set1_pd(inv);
-        for b in 0..C / 4 {
-            x[P][b] = _mm256_mul_pd(x[P][b], m);
-        }
-        // Lanes P.. are row P of the factor (1/L on the diagonal); those left of it zeroed,
-        // as in `factor_head`'s `d`.
-        let mut row = lanes(x[P][0]);
-        row[..P].fill(0.0);
-        row[P] = inv;
-        x[P][0] = _mm256_loadu_pd(row.as_ptr());
-        d[P] = row;
-    }
-    Ok(())
 }
 
 /// The CPU has AVX2 and FMA (detected once by std, then a cached load).
@@ -763,13 +595,6 @@ fn factor_head<M: Arith, const R: usize, const C: usize>(
     pivot_tol: f64,
     bad: &mut bool,
 ) -> Result<[[f64; R]; R], Factor> {
-    if R == 4 {
-        // SAFETY: as in `solve_tile`.
-        #[allow(unsafe_code)]
-        if let Some(f) = unsafe { M::factor_head4::<C>(H, shift, U, n, k, pivot_tol, bad) } {
-            return f.map(|d| core::array::from_fn(|q| core::array::from_fn(|r| d[q][r])));
-        }
-    }
     let acc = tile::<M, R, C>(U, n, k, U, n, k, 0, k);
     // The entries below the diagonal are not needed, which leaves LLVM a ragged set of
     // lanes it vectorizes badly (scalar multiply-adds and shuffles in the loop); kept (in a
