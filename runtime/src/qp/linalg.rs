@@ -770,11 +770,13 @@ fn cholesky_in<M: Arith>(
     // H[k..][K]' - U[..k][K]' U[..k][k..] in register tiles that run over the whole depth k
     // (an entry is loaded and stored once for all the rows above it, not once per panel),
     // the diagonal block is factored, and each tile is solved with it before it is stored.
-    // The contract of the vector kernels ([`Arith::solve_tile4`]).
-    assert!(
-        n.checked_mul(n)
-            .is_some_and(|nn| nn <= H.len() && nn <= U.len())
-    );
+    // The contract of the vector kernels ([`Arith::solve_tile4`]). The solver's storage
+    // always holds n x n: shorter slices are a caller's bug, reported as a failed pivot
+    // rather than a panic on the per-tick path.
+    if !n.checked_mul(n).is_some_and(|nn| nn <= H.len() && nn <= U.len()) {
+        debug_assert!(false, "cholesky: H or U shorter than n x n");
+        return (Factor::Singular, false);
+    }
     let mut k = 0;
     let mut bad = false;
     while k < n {
