@@ -25,53 +25,74 @@ fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
     let G = &mut G[..4 * n];
     let mut j = G.iter().position(|v| *v != 0.0).map_or(n, |p| p / 4);
     while j + 4 <= n {
-        let lane = |G: &[f64], i: usize| [G[4 * i], G[4 * i + 1], G[4 * i + 2], G[4 * i + 3]];
-        let (mut p0, mut p1, mut p2, mut p3) =
-            (lane(G, j), lane(G, j + 1), lane(G, j + 2), lane(G, j + 3));
-        let u = |k: usize| &U[(j + k) * n..(j + k + 1) * n];
+        // Rows j..j+4 of U from column j on, and the four pivots' entries of G: slices whose
+        // lengths the loops below can see, so that they carry no bounds checks (those were
+        // four of the thirteen instructions per entry of the update).
+        let u = |k: usize| &U[(j + k) * n + j..(j + k + 1) * n];
         let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
+        let (Some(d0), Some(d1), Some(d2), Some(d3)) = (
+            u0.first_chunk::<4>(),
+            u1.first_chunk::<4>(),
+            u2.first_chunk::<4>(),
+            u3.first_chunk::<4>(),
+        ) else {
+            unreachable!("j + 4 <= n");
+        };
+        let (pivots, rest) = G[4 * j..].split_at_mut(16);
+        let lane = |k: usize| {
+            [
+                pivots[4 * k],
+                pivots[4 * k + 1],
+                pivots[4 * k + 2],
+                pivots[4 * k + 3],
+            ]
+        };
+        let (mut p0, mut p1, mut p2, mut p3) = (lane(0), lane(1), lane(2), lane(3));
         for l in 0..4 {
-            p0[l] *= u0[j];
+            p0[l] *= d0[0];
         }
         for l in 0..4 {
-            p1[l] = M::madd(-u0[j + 1], p0[l], p1[l]) * u1[j + 1];
+            p1[l] = M::madd(-d0[1], p0[l], p1[l]) * d1[1];
         }
         for l in 0..4 {
-            p2[l] = M::madd(-u1[j + 2], p1[l], M::madd(-u0[j + 2], p0[l], p2[l])) * u2[j + 2];
+            p2[l] = M::madd(-d1[2], p1[l], M::madd(-d0[2], p0[l], p2[l])) * d2[2];
         }
         for l in 0..4 {
             p3[l] = M::madd(
-                -u2[j + 3],
+                -d2[3],
                 p2[l],
-                M::madd(-u1[j + 3], p1[l], M::madd(-u0[j + 3], p0[l], p3[l])),
-            ) * u3[j + 3];
+                M::madd(-d1[3], p1[l], M::madd(-d0[3], p0[l], p3[l])),
+            ) * d3[3];
         }
-        G[4 * j..4 * j + 4].copy_from_slice(&p0);
-        G[4 * j + 4..4 * j + 8].copy_from_slice(&p1);
-        G[4 * j + 8..4 * j + 12].copy_from_slice(&p2);
-        G[4 * j + 12..4 * j + 16].copy_from_slice(&p3);
-        let lo = j + 4;
-        // Four entries per step (see [`reflect_four_in`]), each one four-lane operation.
-        let mut rows = G[4 * lo..].chunks_exact_mut(16);
-        let mut t = lo;
+        pivots[..4].copy_from_slice(&p0);
+        pivots[4..8].copy_from_slice(&p1);
+        pivots[8..12].copy_from_slice(&p2);
+        pivots[12..].copy_from_slice(&p3);
+        // Columns j+4.. of the four rows: four entries per step (see [`reflect_four_in`]),
+        // each one four-lane operation. One bounds check per step (the four slices have the
+        // same length): without any, LLVM's loop vectorizer takes the loop and transposes
+        // the lanes (a third more instructions).
+        let mut rows = rest.chunks_exact_mut(16);
+        let mut t = 4;
         for g in &mut rows {
+            let (a, b, c, d) = (&u0[t..t + 4], &u1[t..t + 4], &u2[t..t + 4], &u3[t..t + 4]);
             for e in 0..4 {
-                let c = [u0[t + e], u1[t + e], u2[t + e], u3[t + e]];
+                let ce = [a[e], b[e], c[e], d[e]];
                 let ge = &mut g[4 * e..4 * e + 4];
                 for l in 0..4 {
-                    ge[l] = M::sub4(ge[l], c, [p0[l], p1[l], p2[l], p3[l]]);
+                    ge[l] = M::sub4(ge[l], ce, [p0[l], p1[l], p2[l], p3[l]]);
                 }
             }
             t += 4;
         }
-        for g in rows.into_remainder().chunks_exact_mut(4) {
-            let c = [u0[t], u1[t], u2[t], u3[t]];
+        let tail = u0[t..].iter().zip(&u1[t..]).zip(&u2[t..]).zip(&u3[t..]);
+        for (g, (((a, b), c), d)) in rows.into_remainder().chunks_exact_mut(4).zip(tail) {
+            let ce = [*a, *b, *c, *d];
             for l in 0..4 {
-                g[l] = M::sub4(g[l], c, [p0[l], p1[l], p2[l], p3[l]]);
+                g[l] = M::sub4(g[l], ce, [p0[l], p1[l], p2[l], p3[l]]);
             }
-            t += 1;
         }
-        j = lo;
+        j += 4;
     }
     for i in j..n {
         let row = &U[i * n..(i + 1) * n];
