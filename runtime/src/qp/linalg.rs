@@ -1481,7 +1481,9 @@ mod tests {
 
 // The blocked warm start's kernels (a separate file, after the dispatch! macro they use).
 mod blocked;
-pub(crate) use blocked::{block_reflect, forward_solve_four, reflect_four};
+pub(crate) use blocked::{
+    block_reflect, forward_solve_four, member_reflection, reflect_four, reflect_range,
+};
 
 // The branch-free scans of validation and of the violation check (a separate file, as above).
 mod checks;

@@ -14,9 +14,9 @@
 use super::linalg::{
     Factor, axpy, back_solve, back_substitute, block_reflect, bounds_violated, cholesky_checked,
     cholesky_inverse, combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows,
-    invert_factor, lower_finite, lower_row_norm, reflect_four, reversed_row_norm, rotate,
-    row_norms, row_products, row_squares, row_values, rows_times, rows_violated, scaled_square,
-    sides_scan, two_rows, violates, working_set_solve,
+    invert_factor, lower_finite, lower_row_norm, member_reflection, reflect_four, reflect_range,
+    reversed_row_norm, rotate, row_norms, row_products, row_squares, row_values, rows_times,
+    rows_violated, scaled_square, sides_scan, two_rows, violates, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{
@@ -645,19 +645,6 @@ fn finite(v: f64) -> bool {
 #[inline]
 fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & (x.abs() < INFINITY))
-}
-
-/// g = (I - tau v v') g over entries k..len, with v = e_k + col[k+1..] (the layout of
-/// [`Kernel::add_deferred`]; `col` as long as g).
-#[inline]
-fn reflect(col: &[f64], k: usize, tau: f64, g: &mut [f64]) {
-    if tau == 0.0 {
-        return;
-    }
-    let len = g.len();
-    let s = tau * (g[k] + dot(&col[k + 1..len], &g[k + 1..len]));
-    g[k] -= s;
-    axpy(-s, &col[k + 1..len], &mut g[k + 1..len]);
 }
 
 /// y[..n] = J0'y on x's coordinates ([`Kernel::rev`]): L^-1 y, or P L^-1 P y.
@@ -1437,10 +1424,7 @@ impl Kernel<'_> {
                 d[t] = -s / libm::sqrt(self.rho[c - n]);
             }
         }
-        for k in 0..q {
-            let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
-            reflect(&self.w.R[k * ld..k * ld + e], k, self.w.z[k], &mut d[..e]);
-        }
+        reflect_range(self.w.R, ld, 0, q, self.w.z, self.w.fold, d, false);
         let dn: f64 = d.iter().map(|v| v * v).sum();
         let zn: f64 = d[q..].iter().map(|v| v * v).sum();
         if zn > self.s.dependency_tol * dn {
@@ -1607,10 +1591,11 @@ impl Kernel<'_> {
     /// ([`Self::blockable`]), four members at a time: their normals s J0'n_c (L^-1 a, and
     /// -1/sqrt(rho) at a soft member's new coordinate) go into R's columns q..q+4 (one
     /// blocked triangular solve for the four), the reflections of the members
-    /// before them are applied to the four together ([`reflect_rows`]), then each in turn
-    /// gets the reflections of the group's earlier members, the dependency test of
-    /// [`Self::add_forced`] and its reflection: the same working set, R column and layout as
-    /// [`Self::add_deferred`] member by member, in fewer passes over the data.
+    /// before them are applied to the four together ([`reflect_four`]), then each in turn
+    /// gets the reflections of the group's earlier members ([`reflect_range`]), the dependency
+    /// test of [`Self::add_forced`] and its reflection ([`member_reflection`], one pass for
+    /// the test's sums and the norm): the same working set, R column and layout as
+    /// [`Self::add_deferred`] member by member (up to rounding), in fewer passes over the data.
     fn add_blocked(&mut self, q_warm: usize) {
         let (n, ld) = (self.n, self.cap);
         self.usable = 0;
@@ -1691,14 +1676,9 @@ impl Kernel<'_> {
                 }
                 let (head, tail) = self.w.R.split_at_mut(p * ld);
                 let col = &mut tail[..nw];
-                for k in q..p {
-                    let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
-                    reflect(&head[k * ld..k * ld + e], k, self.w.z[k], &mut col[..e]);
-                }
-                let dn = dot(col, col);
-                let zn = dot(&col[p..], &col[p..]);
-                if zn > self.s.dependency_tol * dn {
-                    self.w.z[p] = householder_column(col, p);
+                reflect_range(head, ld, q, p, self.w.z, self.w.fold, col, false);
+                if let Some(tau) = member_reflection(col, p, self.s.dependency_tol) {
+                    self.w.z[p] = tau;
                     self.set_reflection_end(p);
                     self.push_member(c, side, 0.0);
                 }
@@ -1726,10 +1706,7 @@ impl Kernel<'_> {
         h[..n].copy_from_slice(&self.f[..n]);
         h[n..].fill(0.0);
         j0t_solve(Li, n, self.rev, h);
-        for k in 0..q {
-            let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
-            reflect(&R[k * ld..k * ld + e], k, tau[k], &mut h[..e]);
-        }
+        reflect_range(R, ld, 0, q, tau, self.w.fold, h, false);
         // t = R^-T b.
         let b = &self.w.d[..q];
         for k in 0..q {
@@ -1771,10 +1748,7 @@ impl Kernel<'_> {
             *v = -hv;
         }
         rotate_entries(rot, g, true);
-        for k in (0..nrefl).rev() {
-            let e = self.w.fold.get(k).map_or(nw, |&e| e.min(nw));
-            reflect(&R[k * ld..k * ld + e], k, tau[k], &mut g[..e]);
-        }
+        reflect_range(R, ld, 0, nrefl, tau, self.w.fold, g, true);
         // g = J0^-1 x: [L'x; sqrt(rho) s] (U'x with the reversed factor), whose square is
         // x'H_aug x.
         let quad = dot(g, g);

@@ -110,6 +110,142 @@ fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
 }
 
 dispatch! {
+    /// Applies the reflections H_k of `V` (module docs; weights `tau`) for k in from..to to one
+    /// vector g in turn (g = H_k g), or from the last back with `backward`: the forward pass
+    /// leaves H_{to-1} .. H_from g, the backward one H_from .. H_{to-1} g. v_k is zero from
+    /// `ends[k]` on (g.len() for k beyond `ends`). Each is s = tau_k (g_k + v_k'g[k+1..]),
+    /// g_k -= s, g[k+1..] -= s v_k: in the plain copy the operations of [`super::dot`] and
+    /// [`super::axpy`] (bit for bit the one-at-a-time reflections it replaced), in the fused
+    /// one four-wide fused multiply-adds (the plain copy's two-wide loops were six
+    /// instructions per entry, a third of a warm C-Runner tick's start).
+    fn reflect_range / reflect_range_fused(V: &[f64], ld: usize, from: usize, to: usize, tau: &[f64], ends: &[usize], g: &mut [f64], backward: bool) = reflect_range_in;
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn reflect_range_in<M: Arith>(
+    V: &[f64],
+    ld: usize,
+    from: usize,
+    to: usize,
+    tau: &[f64],
+    ends: &[usize],
+    g: &mut [f64],
+    backward: bool,
+) {
+    // A loop per direction around an always-inlined step: a closure would be compiled
+    // apart from the fused copy, without its target features (a call of the software fma).
+    if backward {
+        for k in (from..to).rev() {
+            reflect_one_in::<M>(V, ld, k, tau[k], ends, g);
+        }
+    } else {
+        for k in from..to {
+            reflect_one_in::<M>(V, ld, k, tau[k], ends, g);
+        }
+    }
+}
+
+/// g = H_k g for [`reflect_range`].
+#[inline(always)]
+fn reflect_one_in<M: Arith>(
+    V: &[f64],
+    ld: usize,
+    k: usize,
+    tk: f64,
+    ends: &[usize],
+    g: &mut [f64],
+) {
+    if tk == 0.0 {
+        return;
+    }
+    let end = ends.get(k).map_or(g.len(), |&e| e.min(g.len()));
+    let v = &V[k * ld + k + 1..k * ld + end];
+    let g = &mut g[..end];
+    let s = tk * (g[k] + lane_dot::<M>(v, &g[k + 1..]));
+    g[k] -= s;
+    M::axpy(-s, v, &mut g[k + 1..]);
+}
+
+/// a'b for [`reflect_range`]: in the plain copy the operations of [`super::dot`] (four
+/// accumulators summed as (s0 + s2) + (s1 + s3), then the tail), in the fused one two rows
+/// of four accumulators, each a four-wide fused multiply-add per eight entries (the fused
+/// [`Arith::dot`] became two-wide shuffles here, 2.6 instructions per entry; one row of
+/// four, two-wide operations).
+#[inline(always)]
+fn lane_dot<M: Arith>(a: &[f64], b: &[f64]) -> f64 {
+    let b = &b[..a.len()];
+    if M::WIDE {
+        let (mut lo, mut hi) = ([0.0f64; 4], [0.0f64; 4]);
+        let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+        let (ra, rb) = (ca.remainder(), cb.remainder());
+        for (x, y) in ca.zip(cb) {
+            for l in 0..4 {
+                lo[l] = M::madd(x[l], y[l], lo[l]);
+            }
+            for l in 0..4 {
+                hi[l] = M::madd(x[4 + l], y[4 + l], hi[l]);
+            }
+        }
+        let mut t = ((lo[0] + hi[0]) + (lo[2] + hi[2])) + ((lo[1] + hi[1]) + (lo[3] + hi[3]));
+        for (x, y) in ra.iter().zip(rb) {
+            t = M::madd(*x, *y, t);
+        }
+        return t;
+    }
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] = M::madd(x[l], y[l], acc[l]);
+        }
+    }
+    let mut t = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t = M::madd(*x, *y, t);
+    }
+    t
+}
+
+dispatch! {
+    /// The reflection that adds a member of a deferred start whose d = J'n is in `col` (the
+    /// working dimension long) at position q (< col.len()), if d[q..] is not negligible:
+    /// |d[q..]|^2 > tol |d|^2 (the dependency test), else None and `col` as it was. Then
+    /// `col[q]` becomes alpha = -sign(d_q) |d[q..]| (R's diagonal entry) and `col[q+1..]` the
+    /// reflection vector below its leading 1 (the layout of the module docs); returns its
+    /// weight tau (0 if d[q+1..] is zero). One pass for the sums of squares before and after
+    /// q (the test's two sums and the reflection's norm were three passes of the baseline
+    /// arithmetic, a tenth of a warm C-Runner tick's start).
+    fn member_reflection / member_reflection_fused(col: &mut [f64], q: usize, tol: f64) -> Option<f64> = member_reflection_in;
+}
+
+#[inline(always)]
+fn member_reflection_in<M: Arith>(col: &mut [f64], q: usize, tol: f64) -> Option<f64> {
+    let (head, rest) = col.split_at_mut(q);
+    let (x0, tail) = rest.split_first_mut()?;
+    let head_sq = lane_dot::<M>(head, head);
+    let tail_sq = lane_dot::<M>(tail, tail);
+    let zn = M::madd(*x0, *x0, tail_sq);
+    if !(zn > tol * (head_sq + zn)) {
+        return None;
+    }
+    if tail_sq > 0.0 {
+        let norm = M::sqrt(zn);
+        let alpha = if *x0 > 0.0 { -norm } else { norm };
+        let v0 = *x0 - alpha;
+        *x0 = alpha;
+        for cv in tail.iter_mut() {
+            *cv /= v0;
+        }
+        Some(2.0 * v0 * v0 / M::madd(v0, v0, tail_sq))
+    } else {
+        tail.fill(0.0);
+        Some(0.0)
+    }
+}
+
+dispatch! {
     /// Applies the reflections H_0 .. H_{nref-1} of `V` (module docs; weights `tau`) in turn
     /// to four vectors stored interleaved (as in [`forward_solve_four`], `G` 4 len long):
     /// g = H_k g, the four at once. v_k is zero from `ends[k]` on (len for k beyond `ends`):
@@ -386,6 +522,45 @@ mod tests {
         }
     }
 
+    /// The member's reflection maps d[q..] to alpha e_q with |alpha| = |d[q..]| in both
+    /// copies; a negligible d[q..] is dependent (col untouched), a zero tail has tau 0.
+    #[test]
+    fn member_reflection_reflects_the_tail() {
+        for plain in [true, false] {
+            let run = |col: &mut [f64], q: usize, tol: f64| {
+                if plain {
+                    member_reflection_in::<Plain>(col, q, tol)
+                } else {
+                    member_reflection(col, q, tol)
+                }
+            };
+            for (len, q) in [(9, 3), (13, 0), (12, 4), (2, 1)] {
+                let d: std::vec::Vec<f64> = (0..len).map(|i| ((i * 7) % 5) as f64 - 1.5).collect();
+                let mut col = d.clone();
+                let tau = run(&mut col, q, 1e-12).expect("independent");
+                let alpha = col[q];
+                let norm = d[q..].iter().map(|v| v * v).sum::<f64>().sqrt();
+                assert!((alpha.abs() - norm).abs() <= 1e-14 * norm, "{alpha} {norm}");
+                assert_eq!(col[..q], d[..q]);
+                // (I - tau v v') d[q..] with v = e_q + col[q+1..].
+                let v: std::vec::Vec<f64> = core::iter::once(1.0)
+                    .chain(col[q + 1..].iter().copied())
+                    .collect();
+                let s = tau * v.iter().zip(&d[q..]).map(|(a, b)| a * b).sum::<f64>();
+                for (k, (vk, dk)) in v.iter().zip(&d[q..]).enumerate() {
+                    let want = if k == 0 { alpha } else { 0.0 };
+                    assert!((dk - s * vk - want).abs() <= 1e-13 * norm, "{k}");
+                }
+            }
+            let mut col = [3.0, -4.0, 1e-9, 2e-9];
+            assert_eq!(run(&mut col, 2, 1e-12), None);
+            assert_eq!(col, [3.0, -4.0, 1e-9, 2e-9]);
+            let mut col = [1.0, -2.0, 0.0, 0.0];
+            assert_eq!(run(&mut col, 1, 1e-12), Some(0.0));
+            assert_eq!(col, [1.0, -2.0, 0.0, 0.0]);
+        }
+    }
+
     /// Every kernel against the one-at-a-time arithmetic, in the plain and dispatched copies,
     /// with row counts and lengths that leave remainders of the blocks of four.
     #[test]
@@ -444,6 +619,7 @@ mod tests {
                 for (i, g) in G.iter_mut().enumerate() {
                     *g = ((i * 11) % 7) as f64 - 3.0;
                 }
+                let G0 = G.clone();
                 let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
                 for w in &mut want {
                     for k in 0..count {
@@ -457,6 +633,28 @@ mod tests {
                 }
                 for (l, w) in want.iter().enumerate() {
                     for (a, b) in lane(&G, l).iter().zip(w) {
+                        assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
+                    }
+                }
+                // One vector, forward over a middle range and backward over all.
+                let g0 = lane(&G0, 0);
+                for (from, to, backward) in [(1, 6, false), (0, count, true)] {
+                    let mut want = g0.clone();
+                    let ks: std::vec::Vec<usize> = if backward {
+                        (from..to).rev().collect()
+                    } else {
+                        (from..to).collect()
+                    };
+                    for &k in &ks {
+                        reflect_one(&V, ld, k, tau[k], &mut want);
+                    }
+                    let mut g = g0.clone();
+                    if plain {
+                        reflect_range_in::<Plain>(&Vf, ld, from, to, &tau, &ends, &mut g, backward);
+                    } else {
+                        reflect_range(&Vf, ld, from, to, &tau, &ends, &mut g, backward);
+                    }
+                    for (a, b) in g.iter().zip(&want) {
                         assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
                     }
                 }
