@@ -15,82 +15,132 @@ use super::{Arith, Plain};
 dispatch! {
     /// y = L^-1 y in place for four vectors y stored interleaved (`G[4 t + l]` is entry t of
     /// vector l, `G` 4 n long), with L' in `U` ([`super::cholesky`]): every operation acts on
-    /// the four at once, the pivots four at a time with one pass over the rest of the vectors
-    /// per four pivots (leading entries zero in all four are skipped).
+    /// the four at once, the pivots four at a time, the rest of the vectors updated by eight
+    /// pivots per pass (leading entries zero in all four are skipped).
     fn forward_solve_four / forward_solve_four_fused(U: &[f64], n: usize, G: &mut [f64]) = forward_solve_four_in;
+}
+
+/// Rows j..j+4 of U from column j on (four columns of L from row j).
+#[inline(always)]
+fn four_rows(U: &[f64], n: usize, j: usize) -> [&[f64]; 4] {
+    core::array::from_fn(|k| &U[(j + k) * n + j..(j + k + 1) * n])
+}
+
+/// Solves the four pivots `g` (G's entries j..j+4, 16 long) with the leading 4 x 4 block of
+/// `u` ([`four_rows`] at j) and returns them by pivot.
+#[inline(always)]
+fn solve_pivots<M: Arith>(u: [&[f64]; 4], g: &mut [f64]) -> [[f64; 4]; 4] {
+    let (Some(d0), Some(d1), Some(d2), Some(d3)) = (
+        u[0].first_chunk::<4>(),
+        u[1].first_chunk::<4>(),
+        u[2].first_chunk::<4>(),
+        u[3].first_chunk::<4>(),
+    ) else {
+        unreachable!("four pivots");
+    };
+    let lane = |k: usize| [g[4 * k], g[4 * k + 1], g[4 * k + 2], g[4 * k + 3]];
+    let (mut p0, mut p1, mut p2, mut p3) = (lane(0), lane(1), lane(2), lane(3));
+    for l in 0..4 {
+        p0[l] *= d0[0];
+    }
+    for l in 0..4 {
+        p1[l] = M::madd(-d0[1], p0[l], p1[l]) * d1[1];
+    }
+    for l in 0..4 {
+        p2[l] = M::madd(-d1[2], p1[l], M::madd(-d0[2], p0[l], p2[l])) * d2[2];
+    }
+    for l in 0..4 {
+        p3[l] = M::madd(
+            -d2[3],
+            p2[l],
+            M::madd(-d1[3], p1[l], M::madd(-d0[3], p0[l], p3[l])),
+        ) * d3[3];
+    }
+    g[..4].copy_from_slice(&p0);
+    g[4..8].copy_from_slice(&p1);
+    g[8..12].copy_from_slice(&p2);
+    g[12..16].copy_from_slice(&p3);
+    [p0, p1, p2, p3]
+}
+
+/// g - c'p for one entry g of the four vectors (four lanes), c the entry's four coefficients
+/// of the pivots p.
+#[inline(always)]
+fn sub_pivots<M: Arith>(g: [f64; 4], c: [f64; 4], p: &[[f64; 4]; 4]) -> [f64; 4] {
+    core::array::from_fn(|l| M::sub4(g[l], c, [p[0][l], p[1][l], p[2][l], p[3][l]]))
+}
+
+/// Entry e of the four vectors as one value.
+#[inline(always)]
+fn entry(g: &[f64], e: usize) -> [f64; 4] {
+    [g[4 * e], g[4 * e + 1], g[4 * e + 2], g[4 * e + 3]]
 }
 
 #[inline(always)]
 fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
     let G = &mut G[..4 * n];
     let mut j = G.iter().position(|v| *v != 0.0).map_or(n, |p| p / 4);
-    while j + 4 <= n {
-        // Rows j..j+4 of U from column j on, and the four pivots' entries of G: slices whose
-        // lengths the loops below can see, so that they carry no bounds checks (those were
-        // four of the thirteen instructions per entry of the update).
-        let u = |k: usize| &U[(j + k) * n + j..(j + k + 1) * n];
-        let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
-        let (Some(d0), Some(d1), Some(d2), Some(d3)) = (
-            u0.first_chunk::<4>(),
-            u1.first_chunk::<4>(),
-            u2.first_chunk::<4>(),
-            u3.first_chunk::<4>(),
-        ) else {
-            unreachable!("j + 4 <= n");
-        };
-        let (pivots, rest) = G[4 * j..].split_at_mut(16);
-        let lane = |k: usize| {
-            [
-                pivots[4 * k],
-                pivots[4 * k + 1],
-                pivots[4 * k + 2],
-                pivots[4 * k + 3],
-            ]
-        };
-        let (mut p0, mut p1, mut p2, mut p3) = (lane(0), lane(1), lane(2), lane(3));
-        for l in 0..4 {
-            p0[l] *= d0[0];
+    // Eight pivots per pass over the rest: each entry takes the update of the first four,
+    // then of the next four (the operations of two passes of four, in their order, with the
+    // entry loaded and stored once). Slices whose lengths the loops can see, with one bounds
+    // check per four entries: with none, LLVM's loop vectorizer takes the loop and transposes
+    // the lanes (a third more instructions); with one per entry (indices), they were four of
+    // thirteen instructions per entry.
+    while j + 8 <= n {
+        // All rows cut to one length, so that a step's bounds checks are one comparison.
+        let m = n - j;
+        let (ua, ub) = (four_rows(U, n, j), four_rows(U, n, j + 4));
+        let ua: [&[f64]; 4] = core::array::from_fn(|k| &ua[k][..m]);
+        let ub: [&[f64]; 4] = core::array::from_fn(|k| &ub[k][..m - 4]);
+        let (pivots, rest) = G[4 * j..].split_at_mut(32);
+        let (ga, gb) = pivots.split_at_mut(16);
+        let pa = solve_pivots::<M>(ua, ga);
+        for e in 0..4 {
+            let c = [ua[0][4 + e], ua[1][4 + e], ua[2][4 + e], ua[3][4 + e]];
+            let v = sub_pivots::<M>(entry(gb, e), c, &pa);
+            gb[4 * e..4 * e + 4].copy_from_slice(&v);
         }
-        for l in 0..4 {
-            p1[l] = M::madd(-d0[1], p0[l], p1[l]) * d1[1];
-        }
-        for l in 0..4 {
-            p2[l] = M::madd(-d1[2], p1[l], M::madd(-d0[2], p0[l], p2[l])) * d2[2];
-        }
-        for l in 0..4 {
-            p3[l] = M::madd(
-                -d2[3],
-                p2[l],
-                M::madd(-d1[3], p1[l], M::madd(-d0[3], p0[l], p3[l])),
-            ) * d3[3];
-        }
-        pivots[..4].copy_from_slice(&p0);
-        pivots[4..8].copy_from_slice(&p1);
-        pivots[8..12].copy_from_slice(&p2);
-        pivots[12..].copy_from_slice(&p3);
-        // Columns j+4.. of the four rows: four entries per step (see [`reflect_four_in`]),
-        // each one four-lane operation. One bounds check per step (the four slices have the
-        // same length): without any, LLVM's loop vectorizer takes the loop and transposes
-        // the lanes (a third more instructions).
+        let pb = solve_pivots::<M>(ub, gb);
+        // Entry j + 8 + i is column 8 + i of ua, 4 + i of ub.
         let mut rows = rest.chunks_exact_mut(16);
-        let mut t = 4;
+        let mut t = 8;
         for g in &mut rows {
-            let (a, b, c, d) = (&u0[t..t + 4], &u1[t..t + 4], &u2[t..t + 4], &u3[t..t + 4]);
+            let a = [
+                &ua[0][t..t + 4],
+                &ua[1][t..t + 4],
+                &ua[2][t..t + 4],
+                &ua[3][t..t + 4],
+            ];
+            let b = [
+                &ub[0][t - 4..t],
+                &ub[1][t - 4..t],
+                &ub[2][t - 4..t],
+                &ub[3][t - 4..t],
+            ];
             for e in 0..4 {
-                let ce = [a[e], b[e], c[e], d[e]];
-                let ge = &mut g[4 * e..4 * e + 4];
-                for l in 0..4 {
-                    ge[l] = M::sub4(ge[l], ce, [p0[l], p1[l], p2[l], p3[l]]);
-                }
+                let v = sub_pivots::<M>(entry(g, e), [a[0][e], a[1][e], a[2][e], a[3][e]], &pa);
+                let v = sub_pivots::<M>(v, [b[0][e], b[1][e], b[2][e], b[3][e]], &pb);
+                g[4 * e..4 * e + 4].copy_from_slice(&v);
             }
             t += 4;
         }
-        let tail = u0[t..].iter().zip(&u1[t..]).zip(&u2[t..]).zip(&u3[t..]);
-        for (g, (((a, b), c), d)) in rows.into_remainder().chunks_exact_mut(4).zip(tail) {
-            let ce = [*a, *b, *c, *d];
-            for l in 0..4 {
-                g[l] = M::sub4(g[l], ce, [p0[l], p1[l], p2[l], p3[l]]);
-            }
+        for g in rows.into_remainder().chunks_exact_mut(4) {
+            let v = sub_pivots::<M>(entry(g, 0), [ua[0][t], ua[1][t], ua[2][t], ua[3][t]], &pa);
+            let s = t - 4;
+            let v = sub_pivots::<M>(v, [ub[0][s], ub[1][s], ub[2][s], ub[3][s]], &pb);
+            g.copy_from_slice(&v);
+            t += 1;
+        }
+        j += 8;
+    }
+    if j + 4 <= n {
+        let u = four_rows(U, n, j);
+        let (pivots, rest) = G[4 * j..].split_at_mut(16);
+        let p = solve_pivots::<M>(u, pivots);
+        for (e, g) in rest.chunks_exact_mut(4).enumerate() {
+            let t = 4 + e;
+            let v = sub_pivots::<M>(entry(g, 0), [u[0][t], u[1][t], u[2][t], u[3][t]], &p);
+            g.copy_from_slice(&v);
         }
         j += 4;
     }
@@ -519,6 +569,42 @@ mod tests {
         g[k] -= s;
         for j in k + 1..len {
             g[j] -= s * V[k * ld + j];
+        }
+    }
+
+    /// The four-vector solve against one solve per vector at orders that take every path
+    /// (passes of eight pivots, one of four, single pivots), with leading zeros.
+    #[test]
+    fn forward_solve_four_matches_single_solves() {
+        for n in [1, 3, 4, 7, 8, 12, 13, 17, 22] {
+            let mut H = spd(n);
+            for i in 0..n {
+                H[i * n + i] += 2.0;
+            }
+            let mut U = std::vec![0.0; n * n];
+            assert_eq!(cholesky(&H, 0.0, n, &mut U, 1e-14), Factor::Ok);
+            for plain in [true, false] {
+                let mut G = std::vec![0.0; 4 * n];
+                for t in n / 3..n {
+                    for l in 0..4 {
+                        G[4 * t + l] = ((l * 5 + t * 3) % 7) as f64 - 3.0;
+                    }
+                }
+                let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+                for w in &mut want {
+                    forward_solve(&U, n, w);
+                }
+                if plain {
+                    forward_solve_four_in::<Plain>(&U, n, &mut G);
+                } else {
+                    forward_solve_four(&U, n, &mut G);
+                }
+                for (l, w) in want.iter().enumerate() {
+                    for (a, b) in lane(&G, l).iter().zip(w) {
+                        assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{n} {a} {b}");
+                    }
+                }
+            }
         }
     }
 
