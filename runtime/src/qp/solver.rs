@@ -482,6 +482,7 @@ impl<S: Storage> QpSolver<S> {
             restarted: false,
             deferred: false,
             rev: false,
+            linear_ready: false,
             nrefl: 0,
             nrot: 0,
             equality_free: false,
@@ -571,6 +572,9 @@ struct Kernel<'a> {
     /// support ([`Kernel::set_reflection_end`]): the start's solves, reflections and the forming of
     /// J touch a fraction of the entries. Set for deferred starts only.
     rev: bool,
+    /// The blocked start left J'f in blk[..nw] ([`Self::add_blocked`]: the linear term in a
+    /// free lane of its last group), for [`Self::deferred_solve`].
+    linear_ready: bool,
     /// Reflections of the deferred start's J (the members it was built with, H_0 ..
     /// H_{nrefl-1}); the drops since ([`Self::drop_deferred`]) follow as `nrot` Givens
     /// rotations: J = J0 H_0 .. H_{nrefl-1} G_0 .. G_{nrot-1}, G_r acting on the columns
@@ -1228,6 +1232,7 @@ impl Kernel<'_> {
         self.li_stale = false;
         self.deferred = false;
         self.rev = false;
+        self.linear_ready = false;
         self.nrefl = 0;
         self.nrot = 0;
         let (ld, tol) = (self.cap, self.s.pivot_tol);
@@ -1649,6 +1654,31 @@ impl Kernel<'_> {
                     }
                 }
             }
+            // J0'f of deferred_solve rides in a free lane of the last group, with its
+            // reflections so far (the group's own come after it): one forward solve fewer and
+            // the first groups' reflections four vectors at a time. Only where the members'
+            // leading zeros are few: the dense f makes the solve start at its first row.
+            let lane_f = if !more && g < 4 {
+                let first = G[..4 * n]
+                    .iter()
+                    .position(|v| *v != 0.0)
+                    .map_or(n, |p| p / 4);
+                (8 * first <= n).then_some(g)
+            } else {
+                None
+            };
+            if let Some(l) = lane_f {
+                let x = G[..4 * n].chunks_exact_mut(4);
+                if rev {
+                    for (gt, fv) in x.rev().zip(self.f) {
+                        gt[l] = *fv;
+                    }
+                } else {
+                    for (gt, fv) in x.zip(self.f) {
+                        gt[l] = *fv;
+                    }
+                }
+            }
             forward_solve_four(self.w.Li, n, G);
             if rev {
                 reverse_four(G, n);
@@ -1683,6 +1713,17 @@ impl Kernel<'_> {
                     self.push_member(c, side, 0.0);
                 }
             }
+            if let Some(l) = lane_f {
+                // The lane into blk[..nw] (entry t from 4 t + l >= t: in place, forward), then
+                // the group's reflections.
+                let blk = &mut self.w.blk[..4 * nw];
+                for t in 0..nw {
+                    blk[t] = blk[4 * t + l];
+                }
+                let h = &mut self.w.blk[..nw];
+                reflect_range(self.w.R, ld, q, self.q, self.w.z, self.w.fold, h, false);
+                self.linear_ready = true;
+            }
         }
         let q = self.q;
         self.equalities = (0..q)
@@ -1691,8 +1732,9 @@ impl Kernel<'_> {
     }
 
     /// [`Self::equality_solve`] for a deferred start up to the multipliers: J' f = Q' J0' f
-    /// by the reflections and a triangular solve with L, kept in blk[..nw] with R^-T b in
-    /// blk[nw..nw + q] (the drops rotate both, [`Self::drop_deferred`]), and the multipliers
+    /// by the reflections and a triangular solve with L (unless the blocked start formed it,
+    /// [`Self::linear_ready`]), kept in blk[..nw] with R^-T b in blk[nw..nw + q] (the drops
+    /// rotate both, [`Self::drop_deferred`]), and the multipliers
     /// ([`Self::deferred_multipliers`]). x ([`Self::deferred_x`], a pass as long as the one
     /// for J'f) waits for the drop rounds.
     fn deferred_solve(&mut self) {
@@ -1702,11 +1744,13 @@ impl Kernel<'_> {
         }
         let (R, Li, tau) = (&*self.w.R, &*self.w.Li, &*self.w.z);
         let (h, t) = self.w.blk[..nw + q].split_at_mut(nw);
-        // h = J' f (slacks have no linear term).
-        h[..n].copy_from_slice(&self.f[..n]);
-        h[n..].fill(0.0);
-        j0t_solve(Li, n, self.rev, h);
-        reflect_range(R, ld, 0, q, tau, self.w.fold, h, false);
+        // h = J' f (slacks have no linear term), unless the blocked start formed it.
+        if !self.linear_ready {
+            h[..n].copy_from_slice(&self.f[..n]);
+            h[n..].fill(0.0);
+            j0t_solve(Li, n, self.rev, h);
+            reflect_range(R, ld, 0, q, tau, self.w.fold, h, false);
+        }
         // t = R^-T b.
         let b = &self.w.d[..q];
         for k in 0..q {
