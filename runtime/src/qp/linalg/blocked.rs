@@ -277,7 +277,9 @@ fn member_reflection_in<M: Arith>(col: &mut [f64], q: usize, tol: f64) -> Option
     let head_sq = lane_dot::<M>(head, head);
     let tail_sq = lane_dot::<M>(tail, tail);
     let zn = M::madd(*x0, *x0, tail_sq);
-    if !(zn > tol * (head_sq + zn)) {
+    // Independent only if the test holds (false for NaN).
+    let independent = zn > tol * (head_sq + zn);
+    if !independent {
         return None;
     }
     if tail_sq > 0.0 {
