@@ -1,6 +1,7 @@
 //! Kernels of the blocked warm start ([`super::super::solver`]): the starting working set's
 //! normals are reduced four at a time and J is formed by blocks of four reflections, instead
-//! of one member and one reflection at a time.
+//! of one member and one reflection at a time; and the deferred start's kernels for one
+//! vector (its reflections in turn, a member's reflection with its dependency test).
 //!
 //! Reflections use the layout of the deferred start: reflection k of a row-major matrix `V`
 //! with row stride `ld` is `H_k = I - tau_k v_k v_k'` with `v_k = e_k + V[k][k+1..len]` (zero
