@@ -24,7 +24,9 @@ dispatch! {
 /// Rows j..j+4 of U from column j on (four columns of L from row j).
 #[inline(always)]
 fn four_rows(U: &[f64], n: usize, j: usize) -> [&[f64]; 4] {
-    core::array::from_fn(|k| &U[(j + k) * n + j..(j + k + 1) * n])
+    // Written out: `core::array::from_fn` became a call per four rows.
+    let row = |k: usize| &U[(j + k) * n + j..(j + k + 1) * n];
+    [row(0), row(1), row(2), row(3)]
 }
 
 /// Solves the four pivots `g` (G's entries j..j+4, 16 long) with the leading 4 x 4 block of
@@ -91,8 +93,13 @@ fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
         // All rows cut to one length, so that a step's bounds checks are one comparison.
         let m = n - j;
         let (ua, ub) = (four_rows(U, n, j), four_rows(U, n, j + 4));
-        let ua: [&[f64]; 4] = core::array::from_fn(|k| &ua[k][..m]);
-        let ub: [&[f64]; 4] = core::array::from_fn(|k| &ub[k][..m - 4]);
+        let ua = [&ua[0][..m], &ua[1][..m], &ua[2][..m], &ua[3][..m]];
+        let ub = [
+            &ub[0][..m - 4],
+            &ub[1][..m - 4],
+            &ub[2][..m - 4],
+            &ub[3][..m - 4],
+        ];
         let (pivots, rest) = G[4 * j..].split_at_mut(32);
         let (ga, gb) = pivots.split_at_mut(16);
         let pa = solve_pivots::<M>(ua, ga);
