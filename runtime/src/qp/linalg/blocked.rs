@@ -1,6 +1,7 @@
 //! Kernels of the blocked warm start ([`super::super::solver`]): the starting working set's
 //! normals are reduced four at a time and J is formed by blocks of four reflections, instead
-//! of one member and one reflection at a time.
+//! of one member and one reflection at a time; and the deferred start's kernels for one
+//! vector (its reflections in turn, a member's reflection with its dependency test).
 //!
 //! Reflections use the layout of the deferred start: reflection k of a row-major matrix `V`
 //! with row stride `ld` is `H_k = I - tau_k v_k v_k'` with `v_k = e_k + V[k][k+1..len]` (zero
@@ -15,63 +16,141 @@ use super::{Arith, Plain};
 dispatch! {
     /// y = L^-1 y in place for four vectors y stored interleaved (`G[4 t + l]` is entry t of
     /// vector l, `G` 4 n long), with L' in `U` ([`super::cholesky`]): every operation acts on
-    /// the four at once, the pivots four at a time with one pass over the rest of the vectors
-    /// per four pivots (leading entries zero in all four are skipped).
+    /// the four at once, the pivots four at a time, the rest of the vectors updated by eight
+    /// pivots per pass (leading entries zero in all four are skipped).
     fn forward_solve_four / forward_solve_four_fused(U: &[f64], n: usize, G: &mut [f64]) = forward_solve_four_in;
+}
+
+/// Rows j..j+4 of U from column j on (four columns of L from row j).
+#[inline(always)]
+fn four_rows(U: &[f64], n: usize, j: usize) -> [&[f64]; 4] {
+    // Written out: `core::array::from_fn` became a call per four rows.
+    let row = |k: usize| &U[(j + k) * n + j..(j + k + 1) * n];
+    [row(0), row(1), row(2), row(3)]
+}
+
+/// Solves the four pivots `g` (G's entries j..j+4, 16 long) with the leading 4 x 4 block of
+/// `u` ([`four_rows`] at j) and returns them by pivot.
+#[inline(always)]
+fn solve_pivots<M: Arith>(u: [&[f64]; 4], g: &mut [f64]) -> [[f64; 4]; 4] {
+    let (Some(d0), Some(d1), Some(d2), Some(d3)) = (
+        u[0].first_chunk::<4>(),
+        u[1].first_chunk::<4>(),
+        u[2].first_chunk::<4>(),
+        u[3].first_chunk::<4>(),
+    ) else {
+        unreachable!("four pivots");
+    };
+    let lane = |k: usize| [g[4 * k], g[4 * k + 1], g[4 * k + 2], g[4 * k + 3]];
+    let (mut p0, mut p1, mut p2, mut p3) = (lane(0), lane(1), lane(2), lane(3));
+    for l in 0..4 {
+        p0[l] *= d0[0];
+    }
+    for l in 0..4 {
+        p1[l] = M::madd(-d0[1], p0[l], p1[l]) * d1[1];
+    }
+    for l in 0..4 {
+        p2[l] = M::madd(-d1[2], p1[l], M::madd(-d0[2], p0[l], p2[l])) * d2[2];
+    }
+    for l in 0..4 {
+        p3[l] = M::madd(
+            -d2[3],
+            p2[l],
+            M::madd(-d1[3], p1[l], M::madd(-d0[3], p0[l], p3[l])),
+        ) * d3[3];
+    }
+    g[..4].copy_from_slice(&p0);
+    g[4..8].copy_from_slice(&p1);
+    g[8..12].copy_from_slice(&p2);
+    g[12..16].copy_from_slice(&p3);
+    [p0, p1, p2, p3]
+}
+
+/// g - c'p for one entry g of the four vectors (four lanes), c the entry's four coefficients
+/// of the pivots p.
+#[inline(always)]
+fn sub_pivots<M: Arith>(g: [f64; 4], c: [f64; 4], p: &[[f64; 4]; 4]) -> [f64; 4] {
+    core::array::from_fn(|l| M::sub4(g[l], c, [p[0][l], p[1][l], p[2][l], p[3][l]]))
+}
+
+/// Entry e of the four vectors as one value.
+#[inline(always)]
+fn entry(g: &[f64], e: usize) -> [f64; 4] {
+    [g[4 * e], g[4 * e + 1], g[4 * e + 2], g[4 * e + 3]]
 }
 
 #[inline(always)]
 fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
     let G = &mut G[..4 * n];
     let mut j = G.iter().position(|v| *v != 0.0).map_or(n, |p| p / 4);
-    while j + 4 <= n {
-        let lane = |G: &[f64], i: usize| [G[4 * i], G[4 * i + 1], G[4 * i + 2], G[4 * i + 3]];
-        let (mut p0, mut p1, mut p2, mut p3) =
-            (lane(G, j), lane(G, j + 1), lane(G, j + 2), lane(G, j + 3));
-        let u = |k: usize| &U[(j + k) * n..(j + k + 1) * n];
-        let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
-        for l in 0..4 {
-            p0[l] *= u0[j];
+    // Eight pivots per pass over the rest: each entry takes the update of the first four,
+    // then of the next four (the operations of two passes of four, in their order, with the
+    // entry loaded and stored once). Slices whose lengths the loops can see, with one bounds
+    // check per four entries: with none, LLVM's loop vectorizer takes the loop and transposes
+    // the lanes (a third more instructions); with one per entry (indices), they were four of
+    // thirteen instructions per entry.
+    while j + 8 <= n {
+        // All rows cut to one length, so that a step's bounds checks are one comparison.
+        let m = n - j;
+        let (ua, ub) = (four_rows(U, n, j), four_rows(U, n, j + 4));
+        let ua = [&ua[0][..m], &ua[1][..m], &ua[2][..m], &ua[3][..m]];
+        let ub = [
+            &ub[0][..m - 4],
+            &ub[1][..m - 4],
+            &ub[2][..m - 4],
+            &ub[3][..m - 4],
+        ];
+        let (pivots, rest) = G[4 * j..].split_at_mut(32);
+        let (ga, gb) = pivots.split_at_mut(16);
+        let pa = solve_pivots::<M>(ua, ga);
+        for e in 0..4 {
+            let c = [ua[0][4 + e], ua[1][4 + e], ua[2][4 + e], ua[3][4 + e]];
+            let v = sub_pivots::<M>(entry(gb, e), c, &pa);
+            gb[4 * e..4 * e + 4].copy_from_slice(&v);
         }
-        for l in 0..4 {
-            p1[l] = M::madd(-u0[j + 1], p0[l], p1[l]) * u1[j + 1];
-        }
-        for l in 0..4 {
-            p2[l] = M::madd(-u1[j + 2], p1[l], M::madd(-u0[j + 2], p0[l], p2[l])) * u2[j + 2];
-        }
-        for l in 0..4 {
-            p3[l] = M::madd(
-                -u2[j + 3],
-                p2[l],
-                M::madd(-u1[j + 3], p1[l], M::madd(-u0[j + 3], p0[l], p3[l])),
-            ) * u3[j + 3];
-        }
-        G[4 * j..4 * j + 4].copy_from_slice(&p0);
-        G[4 * j + 4..4 * j + 8].copy_from_slice(&p1);
-        G[4 * j + 8..4 * j + 12].copy_from_slice(&p2);
-        G[4 * j + 12..4 * j + 16].copy_from_slice(&p3);
-        let lo = j + 4;
-        // Four entries per step (see [`reflect_four_in`]), each one four-lane operation.
-        let mut rows = G[4 * lo..].chunks_exact_mut(16);
-        let mut t = lo;
+        let pb = solve_pivots::<M>(ub, gb);
+        // Entry j + 8 + i is column 8 + i of ua, 4 + i of ub.
+        let mut rows = rest.chunks_exact_mut(16);
+        let mut t = 8;
         for g in &mut rows {
+            let a = [
+                &ua[0][t..t + 4],
+                &ua[1][t..t + 4],
+                &ua[2][t..t + 4],
+                &ua[3][t..t + 4],
+            ];
+            let b = [
+                &ub[0][t - 4..t],
+                &ub[1][t - 4..t],
+                &ub[2][t - 4..t],
+                &ub[3][t - 4..t],
+            ];
             for e in 0..4 {
-                let c = [u0[t + e], u1[t + e], u2[t + e], u3[t + e]];
-                let ge = &mut g[4 * e..4 * e + 4];
-                for l in 0..4 {
-                    ge[l] = M::sub4(ge[l], c, [p0[l], p1[l], p2[l], p3[l]]);
-                }
+                let v = sub_pivots::<M>(entry(g, e), [a[0][e], a[1][e], a[2][e], a[3][e]], &pa);
+                let v = sub_pivots::<M>(v, [b[0][e], b[1][e], b[2][e], b[3][e]], &pb);
+                g[4 * e..4 * e + 4].copy_from_slice(&v);
             }
             t += 4;
         }
         for g in rows.into_remainder().chunks_exact_mut(4) {
-            let c = [u0[t], u1[t], u2[t], u3[t]];
-            for l in 0..4 {
-                g[l] = M::sub4(g[l], c, [p0[l], p1[l], p2[l], p3[l]]);
-            }
+            let v = sub_pivots::<M>(entry(g, 0), [ua[0][t], ua[1][t], ua[2][t], ua[3][t]], &pa);
+            let s = t - 4;
+            let v = sub_pivots::<M>(v, [ub[0][s], ub[1][s], ub[2][s], ub[3][s]], &pb);
+            g.copy_from_slice(&v);
             t += 1;
         }
-        j = lo;
+        j += 8;
+    }
+    if j + 4 <= n {
+        let u = four_rows(U, n, j);
+        let (pivots, rest) = G[4 * j..].split_at_mut(16);
+        let p = solve_pivots::<M>(u, pivots);
+        for (e, g) in rest.chunks_exact_mut(4).enumerate() {
+            let t = 4 + e;
+            let v = sub_pivots::<M>(entry(g, 0), [u[0][t], u[1][t], u[2][t], u[3][t]], &p);
+            g.copy_from_slice(&v);
+        }
+        j += 4;
     }
     for i in j..n {
         let row = &U[i * n..(i + 1) * n];
@@ -85,6 +164,144 @@ fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
                 g[l] = M::madd(-a, p[l], g[l]);
             }
         }
+    }
+}
+
+dispatch! {
+    /// Applies the reflections H_k of `V` (module docs; weights `tau`) for k in from..to to one
+    /// vector g in turn (g = H_k g), or from the last back with `backward`: the forward pass
+    /// leaves H_{to-1} .. H_from g, the backward one H_from .. H_{to-1} g. v_k is zero from
+    /// `ends[k]` on (g.len() for k beyond `ends`). Each is s = tau_k (g_k + v_k'g[k+1..]),
+    /// g_k -= s, g[k+1..] -= s v_k: in the plain copy the operations of [`super::dot`] and
+    /// [`super::axpy`] (bit for bit the one-at-a-time reflections it replaced), in the fused
+    /// one four-wide fused multiply-adds (the plain copy's two-wide loops were six
+    /// instructions per entry, a third of a warm C-Runner tick's start).
+    fn reflect_range / reflect_range_fused(V: &[f64], ld: usize, from: usize, to: usize, tau: &[f64], ends: &[usize], g: &mut [f64], backward: bool) = reflect_range_in;
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn reflect_range_in<M: Arith>(
+    V: &[f64],
+    ld: usize,
+    from: usize,
+    to: usize,
+    tau: &[f64],
+    ends: &[usize],
+    g: &mut [f64],
+    backward: bool,
+) {
+    // A loop per direction around an always-inlined step: a closure would be compiled
+    // apart from the fused copy, without its target features (a call of the software fma).
+    if backward {
+        for k in (from..to).rev() {
+            reflect_one_in::<M>(V, ld, k, tau[k], ends, g);
+        }
+    } else {
+        for k in from..to {
+            reflect_one_in::<M>(V, ld, k, tau[k], ends, g);
+        }
+    }
+}
+
+/// g = H_k g for [`reflect_range`].
+#[inline(always)]
+fn reflect_one_in<M: Arith>(
+    V: &[f64],
+    ld: usize,
+    k: usize,
+    tk: f64,
+    ends: &[usize],
+    g: &mut [f64],
+) {
+    if tk == 0.0 {
+        return;
+    }
+    let end = ends.get(k).map_or(g.len(), |&e| e.min(g.len()));
+    let v = &V[k * ld + k + 1..k * ld + end];
+    let g = &mut g[..end];
+    let s = tk * (g[k] + lane_dot::<M>(v, &g[k + 1..]));
+    g[k] -= s;
+    M::axpy(-s, v, &mut g[k + 1..]);
+}
+
+/// a'b for [`reflect_range`]: in the plain copy the operations of [`super::dot`] (four
+/// accumulators summed as (s0 + s2) + (s1 + s3), then the tail), in the fused one two rows
+/// of four accumulators, each a four-wide fused multiply-add per eight entries (the fused
+/// [`Arith::dot`] became two-wide shuffles here, 2.6 instructions per entry; one row of
+/// four, two-wide operations).
+#[inline(always)]
+fn lane_dot<M: Arith>(a: &[f64], b: &[f64]) -> f64 {
+    let b = &b[..a.len()];
+    if M::WIDE {
+        let (mut lo, mut hi) = ([0.0f64; 4], [0.0f64; 4]);
+        let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+        let (ra, rb) = (ca.remainder(), cb.remainder());
+        for (x, y) in ca.zip(cb) {
+            for l in 0..4 {
+                lo[l] = M::madd(x[l], y[l], lo[l]);
+            }
+            for l in 0..4 {
+                hi[l] = M::madd(x[4 + l], y[4 + l], hi[l]);
+            }
+        }
+        let mut t = ((lo[0] + hi[0]) + (lo[2] + hi[2])) + ((lo[1] + hi[1]) + (lo[3] + hi[3]));
+        for (x, y) in ra.iter().zip(rb) {
+            t = M::madd(*x, *y, t);
+        }
+        return t;
+    }
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] = M::madd(x[l], y[l], acc[l]);
+        }
+    }
+    let mut t = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t = M::madd(*x, *y, t);
+    }
+    t
+}
+
+dispatch! {
+    /// The reflection that adds a member of a deferred start whose d = J'n is in `col` (the
+    /// working dimension long) at position q (< col.len()), if d[q..] is not negligible:
+    /// |d[q..]|^2 > tol |d|^2 (the dependency test), else None and `col` as it was. Then
+    /// `col[q]` becomes alpha = -sign(d_q) |d[q..]| (R's diagonal entry) and `col[q+1..]` the
+    /// reflection vector below its leading 1 (the layout of the module docs); returns its
+    /// weight tau (0 if d[q+1..] is zero). One pass for the sums of squares before and after
+    /// q (the test's two sums and the reflection's norm were three passes of the baseline
+    /// arithmetic, a tenth of a warm C-Runner tick's start).
+    fn member_reflection / member_reflection_fused(col: &mut [f64], q: usize, tol: f64) -> Option<f64> = member_reflection_in;
+}
+
+#[inline(always)]
+fn member_reflection_in<M: Arith>(col: &mut [f64], q: usize, tol: f64) -> Option<f64> {
+    let (head, rest) = col.split_at_mut(q);
+    let (x0, tail) = rest.split_first_mut()?;
+    let head_sq = lane_dot::<M>(head, head);
+    let tail_sq = lane_dot::<M>(tail, tail);
+    let zn = M::madd(*x0, *x0, tail_sq);
+    // Independent only if the test holds (false for NaN).
+    let independent = zn > tol * (head_sq + zn);
+    if !independent {
+        return None;
+    }
+    if tail_sq > 0.0 {
+        let norm = M::sqrt(zn);
+        let alpha = if *x0 > 0.0 { -norm } else { norm };
+        let v0 = *x0 - alpha;
+        *x0 = alpha;
+        for cv in tail.iter_mut() {
+            *cv /= v0;
+        }
+        Some(2.0 * v0 * v0 / M::madd(v0, v0, tail_sq))
+    } else {
+        tail.fill(0.0);
+        Some(0.0)
     }
 }
 
@@ -365,6 +582,81 @@ mod tests {
         }
     }
 
+    /// The four-vector solve against one solve per vector at orders that take every path
+    /// (passes of eight pivots, one of four, single pivots), with leading zeros.
+    #[test]
+    fn forward_solve_four_matches_single_solves() {
+        for n in [1, 3, 4, 7, 8, 12, 13, 17, 22] {
+            let mut H = spd(n);
+            for i in 0..n {
+                H[i * n + i] += 2.0;
+            }
+            let mut U = std::vec![0.0; n * n];
+            assert_eq!(cholesky(&H, 0.0, n, &mut U, 1e-14), Factor::Ok);
+            for plain in [true, false] {
+                let mut G = std::vec![0.0; 4 * n];
+                for t in n / 3..n {
+                    for l in 0..4 {
+                        G[4 * t + l] = ((l * 5 + t * 3) % 7) as f64 - 3.0;
+                    }
+                }
+                let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+                for w in &mut want {
+                    forward_solve(&U, n, w);
+                }
+                if plain {
+                    forward_solve_four_in::<Plain>(&U, n, &mut G);
+                } else {
+                    forward_solve_four(&U, n, &mut G);
+                }
+                for (l, w) in want.iter().enumerate() {
+                    for (a, b) in lane(&G, l).iter().zip(w) {
+                        assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{n} {a} {b}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The member's reflection maps d[q..] to alpha e_q with |alpha| = |d[q..]| in both
+    /// copies; a negligible d[q..] is dependent (col untouched), a zero tail has tau 0.
+    #[test]
+    fn member_reflection_reflects_the_tail() {
+        for plain in [true, false] {
+            let run = |col: &mut [f64], q: usize, tol: f64| {
+                if plain {
+                    member_reflection_in::<Plain>(col, q, tol)
+                } else {
+                    member_reflection(col, q, tol)
+                }
+            };
+            for (len, q) in [(9, 3), (13, 0), (12, 4), (2, 1)] {
+                let d: std::vec::Vec<f64> = (0..len).map(|i| ((i * 7) % 5) as f64 - 1.5).collect();
+                let mut col = d.clone();
+                let tau = run(&mut col, q, 1e-12).expect("independent");
+                let alpha = col[q];
+                let norm = d[q..].iter().map(|v| v * v).sum::<f64>().sqrt();
+                assert!((alpha.abs() - norm).abs() <= 1e-14 * norm, "{alpha} {norm}");
+                assert_eq!(col[..q], d[..q]);
+                // (I - tau v v') d[q..] with v = e_q + col[q+1..].
+                let v: std::vec::Vec<f64> = core::iter::once(1.0)
+                    .chain(col[q + 1..].iter().copied())
+                    .collect();
+                let s = tau * v.iter().zip(&d[q..]).map(|(a, b)| a * b).sum::<f64>();
+                for (k, (vk, dk)) in v.iter().zip(&d[q..]).enumerate() {
+                    let want = if k == 0 { alpha } else { 0.0 };
+                    assert!((dk - s * vk - want).abs() <= 1e-13 * norm, "{k}");
+                }
+            }
+            let mut col = [3.0, -4.0, 1e-9, 2e-9];
+            assert_eq!(run(&mut col, 2, 1e-12), None);
+            assert_eq!(col, [3.0, -4.0, 1e-9, 2e-9]);
+            let mut col = [1.0, -2.0, 0.0, 0.0];
+            assert_eq!(run(&mut col, 1, 1e-12), Some(0.0));
+            assert_eq!(col, [1.0, -2.0, 0.0, 0.0]);
+        }
+    }
+
     /// Every kernel against the one-at-a-time arithmetic, in the plain and dispatched copies,
     /// with row counts and lengths that leave remainders of the blocks of four.
     #[test]
@@ -423,6 +715,7 @@ mod tests {
                 for (i, g) in G.iter_mut().enumerate() {
                     *g = ((i * 11) % 7) as f64 - 3.0;
                 }
+                let G0 = G.clone();
                 let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
                 for w in &mut want {
                     for k in 0..count {
@@ -436,6 +729,28 @@ mod tests {
                 }
                 for (l, w) in want.iter().enumerate() {
                     for (a, b) in lane(&G, l).iter().zip(w) {
+                        assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
+                    }
+                }
+                // One vector, forward over a middle range and backward over all.
+                let g0 = lane(&G0, 0);
+                for (from, to, backward) in [(1, 6, false), (0, count, true)] {
+                    let mut want = g0.clone();
+                    let ks: std::vec::Vec<usize> = if backward {
+                        (from..to).rev().collect()
+                    } else {
+                        (from..to).collect()
+                    };
+                    for &k in &ks {
+                        reflect_one(&V, ld, k, tau[k], &mut want);
+                    }
+                    let mut g = g0.clone();
+                    if plain {
+                        reflect_range_in::<Plain>(&Vf, ld, from, to, &tau, &ends, &mut g, backward);
+                    } else {
+                        reflect_range(&Vf, ld, from, to, &tau, &ends, &mut g, backward);
+                    }
+                    for (a, b) in g.iter().zip(&want) {
                         assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
                     }
                 }
