@@ -884,7 +884,7 @@ impl Solver {
         for j in (0..STEPS).rev() {
             let m1 = STEPS - 1 - j;
             let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
-            let mut Pr = [0.0; JOINTS];
+            let mut Pr = [[0.0; JOINTS]; JOINTS];
             for a in 0..JOINTS {
                 for o in 0..3 {
                     let sa = SIGMA[m1][o][a];
@@ -892,7 +892,7 @@ impl Solver {
                         P[o][a][b] = sa * Me[o][a][b];
                     }
                 }
-                Pr[a] = DT * R_THETA_DOT * RHO[m1][a];
+                Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
             }
             for i in 0..=j {
                 let m2 = STEPS - 1 - i;
@@ -902,9 +902,8 @@ impl Solver {
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
-                            + P[2][a][b] * sb[2][b];
+                            + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
-                    h[a] += Pr[a] * rb[a];
                     if j + 1 < STEPS {
                         let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
                         for b in 0..JOINTS {

@@ -919,14 +919,14 @@ fn emit_condense() -> TokenStream {
             // prediction is Toeplitz, so along a diagonal H_j,i = H_j+1,i+1 + the last stage's
             // term + one term (M_w - M_w+1) per stage w >= j after which the contact modes
             // switch: O(N^2) blocks instead of O(N^3). P[o][a][b] = sigma_a,o(m1) times M[o][a][b]
-            // (or a switch's difference) is shared by the blocks of a block row, a block's row
-            // is a contiguous sum over b, and the theta_dot term (diagonal in a, b) is added to
-            // its one entry.
+            // (or a switch's difference) is shared by the blocks of a block row, Pr is the
+            // theta_dot term as a fourth (diagonal) one, and a block's row is a contiguous sum
+            // over b.
             let Me = &self.M[start[STEPS - 1]];
             for j in (0..STEPS).rev() {
                 let m1 = STEPS - 1 - j;
                 let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
-                let mut Pr = [0.0; JOINTS];
+                let mut Pr = [[0.0; JOINTS]; JOINTS];
                 for a in 0..JOINTS {
                     for o in 0..3 {
                         let sa = SIGMA[m1][o][a];
@@ -934,7 +934,7 @@ fn emit_condense() -> TokenStream {
                             P[o][a][b] = sa * Me[o][a][b];
                         }
                     }
-                    Pr[a] = DT * R_THETA_DOT * RHO[m1][a];
+                    Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
                 }
                 for i in 0..=j {
                     let m2 = STEPS - 1 - i;
@@ -943,9 +943,11 @@ fn emit_condense() -> TokenStream {
                         let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                         let mut h = [0.0; JOINTS];
                         for b in 0..JOINTS {
-                            h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b] + P[2][a][b] * sb[2][b];
+                            h[b] = P[0][a][b] * sb[0][b]
+                                + P[1][a][b] * sb[1][b]
+                                + P[2][a][b] * sb[2][b]
+                                + Pr[a][b] * rb[b];
                         }
-                        h[a] += Pr[a] * rb[a];
                         if j + 1 < STEPS {
                             let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
                             for b in 0..JOINTS {
