@@ -11,7 +11,7 @@ pub fn cholesky_in_place<const N: usize>(A: &mut [[f64; N]; N]) -> bool {
         if d.is_nan() || d <= 0.0 || d.is_infinite() {
             return false;
         }
-        let d = libm::sqrt(d);
+        let d = sqrt(d);
         A[j][j] = d;
         for i in j + 1..N {
             let mut s = A[i][j];
@@ -22,6 +22,21 @@ pub fn cholesky_in_place<const N: usize>(A: &mut [[f64; N]; N]) -> bool {
         }
     }
     true
+}
+
+/// The correctly rounded square root: LLVM's (VEX-encoded inside [`with_simd`]'s AVX2
+/// copy) where there is std, else libm's, whose x86-64 `sqrtsd` is a legacy SSE instruction
+/// that stalls amid AVX code (the same bits either way).
+#[inline(always)]
+fn sqrt(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrt(x)
+    }
 }
 
 /// Solves L L' x = b in place with the factor of [`cholesky_in_place`].

@@ -773,7 +773,10 @@ fn cholesky_in<M: Arith>(
     // The contract of the vector kernels ([`Arith::solve_tile4`]). The solver's storage
     // always holds n x n: shorter slices are a caller's bug, reported as a failed pivot
     // rather than a panic on the per-tick path.
-    if !n.checked_mul(n).is_some_and(|nn| nn <= H.len() && nn <= U.len()) {
+    if !n
+        .checked_mul(n)
+        .is_some_and(|nn| nn <= H.len() && nn <= U.len())
+    {
         debug_assert!(false, "cholesky: H or U shorter than n x n");
         return (Factor::Singular, false);
     }
