@@ -1436,9 +1436,8 @@ impl Solver {
                 }
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
-                    let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
                     if !active {
-                        row.fill(0.0);
+                        A[r * VARIABLES..][..(s + 1) * JOINTS].fill(0.0);
                         sq[r] = 0.0;
                         l[r] = f64::NEG_INFINITY;
                         u[r] = f64::INFINITY;

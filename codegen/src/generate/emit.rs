@@ -657,8 +657,8 @@ fn emit_solver() -> TokenStream {
 
 /// The trait's `solve`, and the tick it runs: the generated arithmetic is straight-line
 /// code over joint-indexed arrays of a few entries, which the baseline x86-64 target
-/// vectorizes two lanes wide; `mpc_runtime::linalg::with_simd` runs it in an AVX2 copy where the CPU
-/// has one (the same operations in the same order: the same bits).
+/// vectorizes two lanes wide; `mpc_runtime::linalg::with_simd` runs it in an AVX2 copy
+/// where the CPU has one (the same operations in the same order: the same bits).
 fn emit_solve() -> (TokenStream, TokenStream) {
     let solve = quote! {
         fn solve(&mut self) -> MpcReport {
@@ -1045,10 +1045,9 @@ fn emit_condense() -> TokenStream {
                     }
                     for q in 0..CONTACT_ROWS {
                         let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
-                        let row = &mut A[r * VARIABLES..r * VARIABLES + (s + 1) * JOINTS];
                         if !active {
                             // A contact out of balancing mode leaves its rows free (and zero).
-                            row.fill(0.0);
+                            A[r * VARIABLES..][..(s + 1) * JOINTS].fill(0.0);
                             sq[r] = 0.0;
                             l[r] = f64::NEG_INFINITY;
                             u[r] = f64::INFINITY;
