@@ -582,6 +582,28 @@ mod tests {
         }
     }
 
+    /// [`forward_solve_four`] (or its plain copy) of the four interleaved vectors in G against
+    /// one [`forward_solve`] per vector.
+    fn assert_four_solves(U: &[f64], n: usize, mut G: std::vec::Vec<f64>, plain: bool) {
+        let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
+        for w in &mut want {
+            forward_solve(U, n, w);
+        }
+        if plain {
+            forward_solve_four_in::<Plain>(U, n, &mut G);
+        } else {
+            forward_solve_four(U, n, &mut G);
+        }
+        for (l, w) in want.iter().enumerate() {
+            for (a, b) in lane(&G, l).iter().zip(w) {
+                assert!(
+                    (a - b).abs() <= 1e-13 * (1.0 + b.abs()),
+                    "n {n} lane {l}: {a} {b}"
+                );
+            }
+        }
+    }
+
     /// The four-vector solve against one solve per vector at orders that take every path
     /// (passes of eight pivots, one of four, single pivots), with leading zeros.
     #[test]
@@ -600,20 +622,7 @@ mod tests {
                         G[4 * t + l] = ((l * 5 + t * 3) % 7) as f64 - 3.0;
                     }
                 }
-                let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
-                for w in &mut want {
-                    forward_solve(&U, n, w);
-                }
-                if plain {
-                    forward_solve_four_in::<Plain>(&U, n, &mut G);
-                } else {
-                    forward_solve_four(&U, n, &mut G);
-                }
-                for (l, w) in want.iter().enumerate() {
-                    for (a, b) in lane(&G, l).iter().zip(w) {
-                        assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{n} {a} {b}");
-                    }
-                }
+                assert_four_solves(&U, n, G, plain);
             }
         }
     }
@@ -675,20 +684,7 @@ mod tests {
                     }
                 }
             }
-            let mut want: std::vec::Vec<_> = (0..4).map(|l| lane(&G, l)).collect();
-            for w in &mut want {
-                forward_solve(&U, n, w);
-            }
-            if plain {
-                forward_solve_four_in::<Plain>(&U, n, &mut G);
-            } else {
-                forward_solve_four(&U, n, &mut G);
-            }
-            for (l, w) in want.iter().enumerate() {
-                for (a, b) in lane(&G, l).iter().zip(w) {
-                    assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} {b}");
-                }
-            }
+            assert_four_solves(&U, n, G, plain);
             // Full reflections, then reflections that end early (v_k zero from ends[k]; the
             // first block of four ends at 6): the kernels get V with garbage from the end on,
             // which they must not read.
