@@ -57,6 +57,20 @@ pub fn cholesky_solve<const N: usize>(L: &[[f64; N]; N], b: &mut [f64; N]) {
     }
 }
 
+/// [`with_simd`] runs its AVX2 copy (unless [`set_simd`] turned it off).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+static SIMD_ON: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(true);
+
+/// Turns [`with_simd`]'s AVX2 copy off (false) or back on for the whole process: for A/B runs
+/// of the two copies and for the test that holds them to the same bits. Nothing else changes:
+/// the QP kernel picks its own AVX2+FMA kernels as before.
+pub fn set_simd(on: bool) {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    SIMD_ON.store(on, core::sync::atomic::Ordering::Relaxed);
+    #[cfg(not(all(feature = "std", target_arch = "x86_64")))]
+    let _ = on;
+}
+
 /// Runs `body` in a copy compiled for AVX2 and FMA when the CPU has them (detected once by
 /// std), else as it is: a generated solver's per-tick code is straight-line arithmetic over
 /// short joint-indexed arrays, which the baseline x86-64 target vectorizes two lanes wide.
@@ -66,7 +80,10 @@ pub fn cholesky_solve<const N: usize>(L: &[[f64; N]; N], b: &mut [f64; N]) {
 #[allow(unsafe_code)]
 pub fn with_simd<R>(body: impl FnOnce() -> R) -> R {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+    if SIMD_ON.load(core::sync::atomic::Ordering::Relaxed)
+        && std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("fma")
+    {
         #[target_feature(enable = "avx2,fma")]
         fn fused<R>(body: impl FnOnce() -> R) -> R {
             body()
