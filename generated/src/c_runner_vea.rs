@@ -1020,7 +1020,7 @@ impl Solver {
                         e[a] = d[i][q][a] * SIGMA[m][0][a];
                     }
                     for s in m..STEPS {
-                        if p.modes[s][i] == ContactMode::Balancing {
+                        if self.rows.active[s][i] {
                             let r = s * ROWS_PER_STAGE + 2 * JOINTS + i * CONTACT_ROWS
                                 + q;
                             A[r * VARIABLES + (s - m) * JOINTS..][..JOINTS]

@@ -133,7 +133,9 @@ mod tests {
         let mut plain = A;
         assert!(ok && cholesky_in_place(&mut plain));
         assert_eq!(runs, 1);
-        // The same operations in the same order: the same bits in either copy.
+        // The body's factor reached L. (This closure is not inlined into the AVX2 copy; the
+        // copy is held to the baseline bits on the generated solvers by
+        // tests/tests/generated_simd.rs.)
         for r in 0..3 {
             for c in 0..=r {
                 assert_eq!(L[r][c].to_bits(), plain[r][c].to_bits(), "L[{r}][{c}]");
