@@ -503,6 +503,10 @@ pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, WORKING>>;
 /// SIGMA (per joint a convolution of the plan, as the rows are lower-triangular
 /// Toeplitz), a contact row as d' times its stage's joint torque products (the row is
 /// d times the joint torque rows), instead of a pass over the stored rows.
+///
+/// The contact rows (eq. 3) change every tick but are not stored by `condense`: the
+/// kernel has them written when it first reads them ([`qp::RowProducts::write_row`]),
+/// which on a tick whose warm set is accepted are the few in that set.
 #[derive(Debug, Clone)]
 pub struct Rows {
     /// d of every contact row (as written by `condense`).
@@ -514,8 +518,87 @@ impl qp::RowProducts for Rows {
     fn row_products(&self, x: &[f64], out: &mut [f64]) {
         linalg::with_simd(#[inline(always)] || self.products(x, out));
     }
+    /// The contact rows of every stage (eq. 3); the motor velocity and joint torque
+    /// rows are constant, stored once by `with_settings`.
+    fn unwritten_rows(&self) -> bool {
+        true
+    }
+    /// Contact row (i, q) of stage s (eq. 3): block j is d[i][q] times the joint
+    /// torque coefficients SIGMA[s - j][0] at lag s - j (the product `condense`
+    /// stored before the rows were written on demand); zero while contact i is not
+    /// in balancing mode at stage s.
+    fn write_row(&self, r: usize, row: &mut [f64]) {
+        let (s, k) = (r / ROWS_PER_STAGE, r % ROWS_PER_STAGE);
+        let (Some(c), Some(active)) = (k.checked_sub(2 * JOINTS), self.active.get(s))
+        else {
+            return;
+        };
+        let (i, q) = (c / CONTACT_ROWS, c % CONTACT_ROWS);
+        if !active[i] {
+            row.fill(0.0);
+            return;
+        }
+        let d = &self.d[i][q];
+        for (j, block) in row
+            .as_chunks_mut::<JOINTS>()
+            .0
+            .iter_mut()
+            .take(s + 1)
+            .enumerate()
+        {
+            let sg = &SIGMA[s - j][0];
+            for a in 0..JOINTS {
+                block[a] = d[a] * sg[a];
+            }
+        }
+    }
+    /// Every contact row at once, when the iteration prices them all: one product
+    /// per lag, as [`Self::write_row`]'s blocks, in the SIMD copy. The supports are
+    /// those `with_settings` gave (stage s: (s + 1) JOINTS entries of VARIABLES).
+    fn write_rows(&self, A: &mut [f64], _n: usize, _row_len: &[usize]) {
+        linalg::with_simd(#[inline(always)] || self.write_all(A));
+    }
 }
 impl Rows {
+    /// The contact rows of [`qp::RowProducts::write_rows`] (eq. 3): block j of row
+    /// (i, q) at stage s is d[i][q] times the joint torque coefficients at lag
+    /// m = s - j, one product per lag stored in every balancing stage's row; the
+    /// rows of a contact out of balancing mode are zero.
+    #[inline(always)]
+    fn write_all(&self, A: &mut [f64]) {
+        let Some(A) = A.first_chunk_mut::<{ ROWS * VARIABLES }>() else {
+            A.fill(f64::NAN);
+            return;
+        };
+        for s in 0..STEPS {
+            for i in 0..CONTACTS {
+                if !self.active[s][i] {
+                    for q in 0..CONTACT_ROWS {
+                        let r = s * ROWS_PER_STAGE + 2 * JOINTS + i * CONTACT_ROWS + q;
+                        A[r * VARIABLES..][..(s + 1) * JOINTS].fill(0.0);
+                    }
+                }
+            }
+        }
+        for i in 0..CONTACTS {
+            for q in 0..CONTACT_ROWS {
+                for m in 0..STEPS {
+                    let mut e = [0.0; JOINTS];
+                    for a in 0..JOINTS {
+                        e[a] = self.d[i][q][a] * SIGMA[m][0][a];
+                    }
+                    for s in m..STEPS {
+                        if self.active[s][i] {
+                            let r = s * ROWS_PER_STAGE + 2 * JOINTS + i * CONTACT_ROWS
+                                + q;
+                            A[r * VARIABLES + (s - m) * JOINTS..][..JOINTS]
+                                .copy_from_slice(&e);
+                        }
+                    }
+                }
+            }
+        }
+    }
     /// The products of [`qp::RowProducts::row_products`], in the SIMD copy.
     #[inline(always)]
     fn products(&self, x: &[f64], out: &mut [f64]) {
@@ -638,8 +721,10 @@ impl Solver {
             objective: f64::NAN,
         })
     }
-    /// The QP kernel, for inspection (multipliers, working set).
-    pub fn kernel(&self) -> &Kernel {
+    /// The QP kernel, for inspection (multipliers, working set, the last solve's data):
+    /// the contact rows that solve did not read are written first, so A is complete.
+    pub fn kernel(&mut self) -> &Kernel {
+        self.kernel.write_unwritten_rows(&self.rows);
         &self.kernel
     }
     /// The row products the kernel was given for the last solve's rows.
@@ -690,7 +775,8 @@ impl Solver {
     }
     /// Builds the dense condensed QP 1/2 x'Hx + f'x + c, l <= Ax <= u, lb <= x <= ub in
     /// the kernel's storage, H as its blocks H_j,i with i <= j: the kernel reads the lower
-    /// triangle only. False when a damped inverse does not exist.
+    /// triangle only. A's contact rows are given as `Rows` (d and the modes), which the
+    /// kernel writes when it reads them. False when a damped inverse does not exist.
     #[inline(always)]
     fn condense(&mut self) -> bool {
         let p = &self.params;
@@ -854,13 +940,10 @@ impl Solver {
                 c += 0.5 * DT * R_THETA_DOT * v * v;
             }
         }
-        let (qp::QpData { H, f, A, l, u, .. }, sq) = self
-            .kernel
-            .data_and_row_squares_mut();
-        let (Ok(H), Ok(f), Ok(A), Ok(l), Ok(u), Ok(sq)) = (
+        let (qp::QpData { H, f, l, u, .. }, sq) = self.kernel.data_and_row_squares_mut();
+        let (Ok(H), Ok(f), Ok(l), Ok(u), Ok(sq)) = (
             <&mut [f64; VARIABLES * VARIABLES]>::try_from(H),
             <&mut [f64; VARIABLES]>::try_from(f),
-            <&mut [f64; ROWS * VARIABLES]>::try_from(A),
             <&mut [f64; ROWS]>::try_from(l),
             <&mut [f64; ROWS]>::try_from(u),
             <&mut [f64; ROWS]>::try_from(sq),
@@ -1000,7 +1083,6 @@ impl Solver {
                 for q in 0..CONTACT_ROWS {
                     let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
                     if !active {
-                        A[r * VARIABLES..][..(s + 1) * JOINTS].fill(0.0);
                         sq[r] = 0.0;
                         l[r] = f64::NEG_INFINITY;
                         u[r] = f64::INFINITY;
@@ -1009,24 +1091,6 @@ impl Solver {
                     sq[r] = norm2[q];
                     l[r] = CONTACT_ROW_LO[i][q] - free[q];
                     u[r] = CONTACT_ROW_HI[i][q] - free[q];
-                }
-            }
-        }
-        for i in 0..CONTACTS {
-            for q in 0..CONTACT_ROWS {
-                for m in 0..STEPS {
-                    let mut e = [0.0; JOINTS];
-                    for a in 0..JOINTS {
-                        e[a] = d[i][q][a] * SIGMA[m][0][a];
-                    }
-                    for s in m..STEPS {
-                        if self.rows.active[s][i] {
-                            let r = s * ROWS_PER_STAGE + 2 * JOINTS + i * CONTACT_ROWS
-                                + q;
-                            A[r * VARIABLES + (s - m) * JOINTS..][..JOINTS]
-                                .copy_from_slice(&e);
-                        }
-                    }
                 }
             }
         }

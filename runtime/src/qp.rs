@@ -131,6 +131,33 @@ pub trait RowProducts {
     /// kernel does not check them against A; a wrong product can make it accept a warm
     /// working set whose x violates that row.
     fn row_products(&self, x: &[f64], out: &mut [f64]);
+
+    /// Whether the caller leaves rows of A unstored for this solve, to be written by
+    /// [`Self::write_row`] when the kernel first reads them: a warm start that is accepted
+    /// reads only its members' rows, so rows the caller can write cheaply on demand (a
+    /// condensed MPC's contact rows, d times a joint torque row) then cost a few row writes
+    /// per tick instead of all of them. Default: every row is stored.
+    fn unwritten_rows(&self) -> bool {
+        false
+    }
+
+    /// Writes the support of row i (`row` has its [`QpData::row_len`] entries; the entries
+    /// beyond are not read) as it is for this solve if i is a row the caller leaves
+    /// unstored, and leaves a stored row as it is. The kernel does not check the row.
+    fn write_row(&self, i: usize, row: &mut [f64]) {
+        let _ = (i, row);
+    }
+
+    /// Writes every row the caller leaves unstored into `A` (m rows of n entries, row-major;
+    /// row i's support is its first `row_len[i]` entries), as [`Self::write_row`] one row at
+    /// a time would: for a caller whose rows share their arithmetic (a condensed MPC's
+    /// contact rows repeat one product per lag across the stages), when the iteration needs
+    /// them all. Default: [`Self::write_row`] for each row.
+    fn write_rows(&self, A: &mut [f64], n: usize, row_len: &[usize]) {
+        for (i, (row, &len)) in A.chunks_exact_mut(n.max(1)).zip(row_len).enumerate() {
+            self.write_row(i, &mut row[..len.min(n)]);
+        }
+    }
 }
 
 /// Magnitude from which a bound counts as infinite.

@@ -148,3 +148,111 @@ fn given_row_products_decide_the_warm_check() {
         "{believed} warm checks decided by the wrong products"
     );
 }
+
+/// The odd rows of A left to the source ([`RowProducts::unwritten_rows`]), written from p on
+/// demand; products column by column as [`Columns`].
+struct OddRows<'a> {
+    cols: Columns<'a>,
+    on_demand: bool,
+}
+
+impl RowProducts for OddRows<'_> {
+    fn row_products(&self, x: &[f64], out: &mut [f64]) {
+        self.cols.row_products(x, out);
+    }
+    fn unwritten_rows(&self) -> bool {
+        self.on_demand
+    }
+    fn write_row(&self, i: usize, row: &mut [f64]) {
+        if self.on_demand && i % 2 == 1 {
+            let n = self.cols.p.n;
+            row.copy_from_slice(&self.cols.p.A[i * n..][..row.len()]);
+        }
+    }
+}
+
+/// Loads p with the caller's squared row lengths, every row soft (rho 100) with `soft`; with
+/// `poison`, the odd rows of A are NaN (what a solve must never read before the source
+/// writes them).
+fn load_with_squares(k: &mut QpSolver<VecStorage>, p: &Problem, soft: bool, poison: bool) {
+    reload(k, p);
+    let n = p.n;
+    let (d, sq) = k.data_and_row_squares_mut();
+    if soft {
+        d.rho.fill(100.0);
+    }
+    for (i, s) in sq.iter_mut().enumerate() {
+        *s = p.A[i * n..][..n].iter().map(|v| v * v).sum();
+        if poison && i % 2 == 1 {
+            d.A[i * n..][..n].fill(f64::NAN);
+        }
+    }
+}
+
+#[test]
+fn unwritten_rows_are_written_before_they_are_read() {
+    let mut rng = rng(47);
+    let (n, m) = (17, 30);
+    let (mut accepted_unwritten, mut iterated) = (0, 0);
+    for rep in 0..40 {
+        let p0 = random_problem(
+            &mut rng,
+            n,
+            m,
+            Shape {
+                bounds: true,
+                ..Shape::default()
+            },
+        );
+        // Every fourth instance with soft rows, whose larger warm sets are folded.
+        let soft = rep % 4 == 3;
+        let mut full = kernel(&p0, Settings::default());
+        let mut given = kernel(&p0, Settings::default());
+        load_with_squares(&mut full, &p0, soft, false);
+        load_with_squares(&mut given, &p0, soft, false);
+        if full.solve() != Status::Solved {
+            continue;
+        }
+        given.solve();
+        let p = shifted(&mut rng, &p0, if rep % 2 == 0 { 1e-3 } else { 0.5 });
+        load_with_squares(&mut full, &p, soft, false);
+        load_with_squares(&mut given, &p, soft, true);
+        let stored = OddRows {
+            cols: Columns {
+                p: &p,
+                calls: Cell::new(0),
+            },
+            on_demand: false,
+        };
+        let on_demand = OddRows {
+            cols: Columns {
+                p: &p,
+                calls: Cell::new(0),
+            },
+            on_demand: true,
+        };
+        // The same solve, bit for bit: the rows read are the same numbers.
+        let st = full.solve_warm_with_rows(&stored);
+        assert_eq!(given.solve_warm_with_rows(&on_demand), st, "rep {rep}");
+        assert_eq!(given.iterations(), full.iterations(), "rep {rep}");
+        assert_eq!(given.objective().to_bits(), full.objective().to_bits());
+        let bits = |k: &QpSolver<VecStorage>| k.x().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&given), bits(&full), "rep {rep}");
+        let complete = !given.data().A.iter().any(|v| v.is_nan());
+        if given.iterations() > 0 {
+            // The iteration prices every row: all were written.
+            assert!(complete, "rep {rep}");
+            iterated += 1;
+        } else if !complete {
+            accepted_unwritten += 1;
+        }
+        // The rest on request: then A is p's.
+        given.write_unwritten_rows(&on_demand);
+        let a_bits = |a: &[f64]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(a_bits(given.data().A), a_bits(&p.A), "rep {rep}");
+    }
+    assert!(
+        accepted_unwritten >= 5 && iterated >= 5,
+        "{accepted_unwritten} accepted warm starts left rows unwritten, {iterated} iterated"
+    );
+}

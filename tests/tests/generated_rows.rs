@@ -4,7 +4,9 @@
 //! row as d' times its stage's joint torque products). After every tick, on random instances
 //! that change contact modes inside the horizon, the lengths the kernel priced with are those
 //! of the rows it was given, and the products equal the stored rows' own, at the solution and
-//! at a random plan, to rounding.
+//! at a random plan, to rounding. The contact rows, which the kernel has `Rows` write when
+//! it reads them, are complete after `Solver::kernel()` and the same bits row by row as all
+//! at once.
 //!
 //! On ticks whose Jacobians change (as on a robot; `next_tick` keeps them, and with them H and
 //! every contact row, fixed), the warm plan is the cold one: nothing of a tick's rows may be
@@ -48,7 +50,8 @@ macro_rules! given_rows_test {
                 use mpc_generated::$module::{ROWS, Solver, VARIABLES};
                 let spec = shipped_spec($file);
                 let mut solver = Box::new(Solver::new().expect("solver"));
-                let (mut checked, mut nonzero_rows, mut empty_rows) = (0, 0, 0);
+                let (mut checked, mut nonzero_rows, mut empty_rows, mut written_rows) =
+                    (0, 0, 0, 0);
                 let mut out = vec![f64::NAN; ROWS];
                 for index in 0..8 {
                     let mut tick = seeded_params(&spec, 91, index, &InstanceOptions::default());
@@ -60,6 +63,7 @@ macro_rules! given_rows_test {
                         if report.status == MpcStatus::InvalidInput {
                             continue;
                         }
+                        let rows = solver.rows().clone();
                         let k = solver.kernel();
                         let data = k.data();
                         let row =
@@ -76,13 +80,31 @@ macro_rules! given_rows_test {
                             );
                             nonzero_rows += usize::from(sq > 0.0);
                             empty_rows += usize::from(sq == 0.0);
+                            // A contact row written alone (a warm member) is the same bits
+                            // as written with all the others (the iteration, `kernel()`),
+                            // and a stored row is left as it is.
+                            let mut alone = row(i).to_vec();
+                            alone.fill(f64::NAN);
+                            rows.write_row(i, &mut alone);
+                            let written = alone.iter().all(|v| !v.is_nan());
+                            if written {
+                                assert!(
+                                    alone
+                                        .iter()
+                                        .zip(row(i))
+                                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                                    "{}: row {i} written alone differs",
+                                    $file
+                                );
+                            }
+                            written_rows += usize::from(written);
                         }
                         let random: Vec<f64> = (0..VARIABLES)
                             .map(|j| 50.0 * (0.37 * (j + 7 * t + 13 * index as usize) as f64).sin())
                             .collect();
                         for x in [k.x(), &random[..]] {
                             out.fill(f64::NAN);
-                            solver.rows().row_products(x, &mut out);
+                            rows.row_products(x, &mut out);
                             for i in 0..ROWS {
                                 let want: f64 = row(i).iter().zip(x).map(|(a, v)| a * v).sum();
                                 let mag: f64 =
@@ -100,7 +122,11 @@ macro_rules! given_rows_test {
                 }
                 // The checks saw solved ticks with both kinds of rows.
                 assert!(checked >= 40, "{}: {checked} ticks checked", $file);
-                assert!(nonzero_rows > 0 && empty_rows > 0, "{}", $file);
+                assert!(
+                    nonzero_rows > 0 && empty_rows > 0 && written_rows > 0,
+                    "{}",
+                    $file
+                );
             });
         }
     };

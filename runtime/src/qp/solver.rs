@@ -123,6 +123,8 @@ pub struct QpSolver<S: Storage> {
     /// The caller wrote |a_i|^2 of every row through [`Self::data_and_row_squares_mut`] for
     /// the next solve; any other access to the data clears it.
     given_squares: bool,
+    /// The last solve left rows of A unwritten ([`RowProducts::unwritten_rows`]).
+    unwritten: bool,
     status: Status,
     objective: f64,
 }
@@ -208,6 +210,7 @@ impl<S: Storage> QpSolver<S> {
             unfolded: 0,
             blocked: false,
             given_squares: false,
+            unwritten: false,
             status: Status::Unsolved,
             objective: f64::NAN,
         })
@@ -455,14 +458,33 @@ impl<S: Storage> QpSolver<S> {
     /// of a condensed MPC, rows that are multiples of others). `rows` must give the products
     /// of the rows as loaded for this solve, to rounding ([`RowProducts`]); the iteration, if
     /// the warm set is not optimal, prices rows from A as always.
+    ///
+    /// Rows the caller left unstored ([`RowProducts::unwritten_rows`]) are written into A by
+    /// [`RowProducts::write_row`] before the solve reads them: only the warm members' if the
+    /// warm set is accepted, every row once the iteration or a pass over A needs them. A
+    /// reader of [`Self::data`]'s A has the rest written by [`Self::write_unwritten_rows`]
+    /// first. A later [`Self::solve`] or [`Self::solve_warm`] takes A as stored.
     pub fn solve_warm_with_rows(&mut self, rows: &dyn RowProducts) -> Status {
         self.run(true, Some(rows))
+    }
+
+    /// Writes the rows the last [`Self::solve_warm_with_rows`] left unwritten
+    /// ([`RowProducts::unwritten_rows`]) from `rows`, the same source: afterwards
+    /// [`Self::data`] holds the full A of that solve.
+    pub fn write_unwritten_rows(&mut self, rows: &dyn RowProducts) {
+        if !self.unwritten {
+            return;
+        }
+        let data = self.storage.parts().0;
+        rows.write_rows(data.A, self.n, data.row_len);
+        self.unwritten = false;
     }
 
     fn run(&mut self, warm: bool, rows: Option<&dyn RowProducts>) -> Status {
         let (n, m, cap) = (self.n, self.m, self.cap);
         let q_warm = if warm { self.q } else { 0 };
         let (data, w) = self.storage.parts();
+        let unwritten = rows.is_some_and(|r| r.unwritten_rows());
         let mut k = Kernel {
             n,
             m,
@@ -502,6 +524,7 @@ impl<S: Storage> QpSolver<S> {
             rho: data.rho,
             row_len: data.row_len,
             rows,
+            unwritten,
             w,
             cand: [0; CANDIDATES],
             ncand: 0,
@@ -518,6 +541,7 @@ impl<S: Storage> QpSolver<S> {
         self.restarted = k.restarted;
         self.unfolded = k.unfolded;
         self.blocked = k.blocked;
+        self.unwritten = k.unwritten;
         self.given_squares = false;
         self.objective = match status {
             Status::InvalidInput(_) | Status::NotConvex | Status::NumericalError => f64::NAN,
@@ -606,7 +630,9 @@ struct Kernel<'a> {
     f: &'a [f64],
     lb: &'a [f64],
     ub: &'a [f64],
-    A: &'a [f64],
+    /// With `unwritten`, the caller's rows are written on demand ([`Kernel::write_member_rows`],
+    /// [`Kernel::write_all_rows`]).
+    A: &'a mut [f64],
     l: &'a [f64],
     u: &'a [f64],
     rho: &'a [f64],
@@ -614,6 +640,8 @@ struct Kernel<'a> {
     /// The caller's row products for [`Kernel::violation_free`]
     /// ([`QpSolver::solve_warm_with_rows`]); None: from A.
     rows: Option<&'a dyn RowProducts>,
+    /// Rows of A are still to be written by `rows` ([`RowProducts::unwritten_rows`]).
+    unwritten: bool,
     w: Work<'a>,
     /// Rows most violated at the last pricing pass (`cand[..ncand]`).
     cand: [usize; CANDIDATES],
@@ -776,6 +804,42 @@ impl Kernel<'_> {
     fn rhs(&self, c: usize, side: i8) -> f64 {
         let (lo, hi) = self.sides(c);
         if side > 0 { lo } else { -hi }
+    }
+
+    /// Has the caller's source write row i ([`RowProducts::write_row`]: a row it stores
+    /// itself is left as it is).
+    fn write_row(&mut self, i: usize) {
+        if let Some(rows) = self.rows {
+            let n = self.n;
+            rows.write_row(i, &mut self.A[i * n..i * n + self.row_len[i].min(n)]);
+        }
+    }
+
+    /// Writes the unwritten rows among the warm members `warm_id[..q_warm]`: the only rows a
+    /// start reads until it is rejected ([`Self::start`]). A start after a rejected one
+    /// finds every row written.
+    fn write_member_rows(&mut self, q_warm: usize) {
+        if !self.unwritten {
+            return;
+        }
+        let n = self.n;
+        for k in 0..q_warm {
+            let c = self.w.warm_id[k];
+            if c >= n && c < n + self.m {
+                self.write_row(c - n);
+            }
+        }
+    }
+
+    /// Writes every unwritten row: before a pass over A, the iteration, or anything else
+    /// that may read rows beyond the warm members.
+    fn write_all_rows(&mut self) {
+        if let Some(rows) = self.rows
+            && self.unwritten
+        {
+            rows.write_rows(self.A, self.n, self.row_len);
+            self.unwritten = false;
+        }
     }
 
     /// The support of row i of A (the entries beyond are zero, [`QpData::row_len`]).
@@ -984,6 +1048,7 @@ impl Kernel<'_> {
         // |a_i|^2 of every row into rnorm first (one kernel call, unless the caller gave
         // them), then their lengths in place if every penalty and square passes.
         if !self.given_squares {
+            self.write_all_rows();
             row_squares(self.A, n, self.row_len, self.w.rnorm);
         }
         match row_norms(self.w.rnorm, self.rho) {
@@ -1019,6 +1084,7 @@ impl Kernel<'_> {
     /// penalty is not a number > 0 or a square is not below 1e38 (an entry may be beyond
     /// 1e19), the first such row is found and its culprit, if any, reported.
     fn validate_rows(&mut self) -> Result<Option<Active>, Status> {
+        self.write_all_rows();
         for i in 0..self.m {
             let rho = self.rho[i];
             if rho.is_nan() || rho <= 0.0 {
@@ -1235,6 +1301,20 @@ impl Kernel<'_> {
         self.linear_ready = false;
         self.nrefl = 0;
         self.nrot = 0;
+        // Rows the caller writes on demand: the members' now, the others once the start is
+        // rejected. Equalities join every start, and a start that folds a soft member
+        // (`fold`: tried for a warm set above n/4) always goes on to the iteration, whose
+        // pricing reads every row: then all at once.
+        let m = self.m;
+        let may_fold = fold
+            && self.w.warm_id[..q_warm]
+                .iter()
+                .any(|&c| c >= n && c < n + m && self.rho[c - n] < INFINITY);
+        if self.equality_free && !may_fold {
+            self.write_member_rows(q_warm);
+        } else {
+            self.write_all_rows();
+        }
         let (ld, tol) = (self.cap, self.s.pivot_tol);
         let mut factor = Factor::Singular;
         if fold {
@@ -1348,6 +1428,7 @@ impl Kernel<'_> {
         } else {
             self.equality_solve();
         }
+        self.write_all_rows();
         self.drop_negative_multipliers();
         Ok(false)
     }
@@ -2769,7 +2850,7 @@ impl Kernel<'_> {
                 *dj = s * self.w.Jt[j * ld + c];
             }
         } else {
-            let (i, A) = (c - n, self.A);
+            let (i, A) = (c - n, &*self.A);
             let row = &A[i * n..i * n + self.row_len[i].min(n)];
             let t = self.w.slot[i];
             let Jt = &*self.w.Jt;
