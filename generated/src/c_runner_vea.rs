@@ -518,8 +518,9 @@ impl qp::RowProducts for Rows {
     fn row_products(&self, x: &[f64], out: &mut [f64]) {
         linalg::with_simd(#[inline(always)] || self.products(x, out));
     }
-    /// The contact rows of every stage (eq. 3); the motor velocity and joint torque
-    /// rows are constant, stored once by `with_settings`.
+    /// True: the contact rows of every stage (eq. 3) are left to `write_row`; the
+    /// motor velocity and joint torque rows are constant, stored once by
+    /// `with_settings`.
     fn unwritten_rows(&self) -> bool {
         true
     }
