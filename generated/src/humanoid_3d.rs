@@ -1317,6 +1317,11 @@ impl Solver {
             }
             f[j * JOINTS..][..JOINTS].copy_from_slice(&acc);
         }
+        let Ok(Hb) = <&mut [[[f64; JOINTS]; STEPS]; VARIABLES]>::try_from(
+            H.as_chunks_mut::<JOINTS>().0.as_chunks_mut::<STEPS>().0,
+        ) else {
+            return false;
+        };
         let Me = &self.M[start[STEPS - 1]];
         for j in (0..STEPS).rev() {
             let m1 = STEPS - 1 - j;
@@ -1335,23 +1340,23 @@ impl Solver {
                 let m2 = STEPS - 1 - i;
                 let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
                 for a in 0..JOINTS {
-                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
+                    let r = j * JOINTS + a;
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
                             + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
                     if j + 1 < STEPS {
-                        let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
+                        let next = &Hb[r + JOINTS][i + 1];
                         for b in 0..JOINTS {
                             h[b] += next[b];
                         }
                     }
-                    H[row..row + JOINTS].copy_from_slice(&h);
+                    Hb[r][i] = h;
                 }
             }
             for w in j..STEPS - 1 {
-                if p.modes[w + 1] == p.modes[w] {
+                if start[w + 1] != w + 1 {
                     continue;
                 }
                 let (Mw, Mn) = (&self.M[start[w]], &self.M[w + 1]);
@@ -1366,8 +1371,7 @@ impl Solver {
                 for i in 0..=j {
                     let sb = &SIGMA[w - i];
                     for a in 0..JOINTS {
-                        let row = &mut H[(j * JOINTS + a) * VARIABLES
-                            + i * JOINTS..][..JOINTS];
+                        let row = &mut Hb[j * JOINTS + a][i];
                         for b in 0..JOINTS {
                             row[b]
                                 += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
