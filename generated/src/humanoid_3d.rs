@@ -1002,8 +1002,9 @@ pub struct Solver {
     X: [[f64; JOINTS]; CONTACT_WRENCHES],
     /// The task map of eq. 22 without [K, D]: W_T = T tau_hat (TASK_DIM x JOINTS).
     T: [[f64; JOINTS]; TASK_DIM],
-    /// Free motor response (plan = 0) Theta_k, stages 0..N.
-    theta_free: [[[f64; 2]; JOINTS]; STEPS + 1],
+    /// Free motor response (plan = 0) Theta_k, stages 0..N: the positions of every
+    /// joint, then their velocities (the joints side by side, in vector lanes).
+    theta_free: [[[f64; JOINTS]; 2]; STEPS + 1],
     /// Free tau_hat, tau_hat_dot, tau_hat_ddot at stages 1..N.
     tau_free: [[[f64; JOINTS]; 3]; STEPS],
     /// Free theta_dot at stages 1..N.
@@ -1057,7 +1058,7 @@ impl Solver {
             kernel,
             X: [[0.0; JOINTS]; CONTACT_WRENCHES],
             T: [[0.0; JOINTS]; TASK_DIM],
-            theta_free: [[[0.0; 2]; JOINTS]; STEPS + 1],
+            theta_free: [[[0.0; JOINTS]; 2]; STEPS + 1],
             tau_free: [[[0.0; JOINTS]; 3]; STEPS],
             theta_dot_free: [[0.0; JOINTS]; STEPS],
             M: [[[[0.0; JOINTS]; JOINTS]; 3]; STEPS],
@@ -1182,29 +1183,31 @@ impl Solver {
                 }
             }
         }
-        for a in 0..JOINTS {
-            self.theta_free[0][a] = [p.theta[a], p.theta_dot[a]];
-        }
+        self.theta_free[0] = [p.theta, p.theta_dot];
         for k in 0..STEPS {
+            let (s, q, q_dot) = (self.theta_free[k], p.q[k], p.q_dot[k]);
+            let mut next = [[0.0; JOINTS]; 2];
             for a in 0..JOINTS {
-                let s = self.theta_free[k][a];
-                let Q = [p.q[k][a], p.q_dot[k][a]];
+                let Q = [q[a], q_dot[a]];
                 let (Ad, Ed) = (&A_D[a], &E_D[a]);
-                self.theta_free[k + 1][a] = [
-                    Ad[0][0] * s[0] + Ad[0][1] * s[1] + Ed[0][0] * Q[0]
-                        + Ed[0][1] * Q[1],
-                    Ad[1][0] * s[0] + Ad[1][1] * s[1] + Ed[1][0] * Q[0] + Ed[1][1] * Q[1],
-                ];
+                next[0][a] = Ad[0][0] * s[0][a] + Ad[0][1] * s[1][a] + Ed[0][0] * Q[0]
+                    + Ed[0][1] * Q[1];
+                next[1][a] = Ad[1][0] * s[0][a] + Ad[1][1] * s[1][a] + Ed[1][0] * Q[0]
+                    + Ed[1][1] * Q[1];
             }
+            self.theta_free[k + 1] = next;
         }
         for s in 0..STEPS {
             let k = s + 1;
+            let theta = self.theta_free[k];
+            let q = [p.q[k], p.q_dot[k], p.q_ddot[k], p.q_dddot[k]];
+            let mut tau = [[0.0; JOINTS]; 3];
             for a in 0..JOINTS {
-                let th = self.theta_free[k][a];
+                let th = [theta[0][a], theta[1][a]];
                 let (As, Gs) = (&A_STAR[a], &G_STAR[a]);
-                let Q = [p.q[k][a], p.q_dot[k][a]];
-                let Qd = [p.q_dot[k][a], p.q_ddot[k][a]];
-                let Qdd = [p.q_ddot[k][a], p.q_dddot[k][a]];
+                let Q = [q[0][a], q[1][a]];
+                let Qd = [q[1][a], q[2][a]];
+                let Qdd = [q[2][a], q[3][a]];
                 let thd = [
                     th[1],
                     As[1][0] * th[0] + As[1][1] * th[1] + Gs[1][0] * Q[0]
@@ -1216,11 +1219,12 @@ impl Solver {
                         + Gs[1][1] * Qd[1],
                 ];
                 let (K, D) = (STIFFNESS[a], DAMPING[a]);
-                self.tau_free[s][0][a] = K * (th[0] - Q[0]) + D * (th[1] - Q[1]);
-                self.tau_free[s][1][a] = K * (thd[0] - Qd[0]) + D * (thd[1] - Qd[1]);
-                self.tau_free[s][2][a] = K * (thdd[0] - Qdd[0]) + D * (thdd[1] - Qdd[1]);
-                self.theta_dot_free[s][a] = th[1];
+                tau[0][a] = K * (th[0] - Q[0]) + D * (th[1] - Q[1]);
+                tau[1][a] = K * (thd[0] - Qd[0]) + D * (thd[1] - Qd[1]);
+                tau[2][a] = K * (thdd[0] - Qdd[0]) + D * (thdd[1] - Qdd[1]);
             }
+            self.tau_free[s] = tau;
+            self.theta_dot_free[s] = theta[1];
         }
         for a in 0..JOINTS {
             self.tau_free[0][2][a] += SIGMA_PREV[a] * p.tau_prev[a];
@@ -1478,31 +1482,26 @@ impl Solver {
     #[inline(always)]
     fn predict(&mut self) {
         let p = &self.params;
-        let x = &self.solution;
-        let mut th = [[0.0; 2]; JOINTS];
-        for a in 0..JOINTS {
-            th[a] = [p.theta[a], p.theta_dot[a]];
-        }
+        let (plan, _) = self.solution[..PLAN].as_chunks::<JOINTS>();
+        let mut th = [p.theta, p.theta_dot];
         for k in 0..=STEPS {
+            self.states[k][..JOINTS].copy_from_slice(&th[0]);
+            self.states[k][JOINTS..].copy_from_slice(&th[1]);
+            let j = if k == 0 { 0 } else { k - 1 };
+            let tau = plan[j];
+            let before = if j == 0 { p.tau_prev } else { plan[j - 1] };
+            let q = [p.q[k], p.q_dot[k], p.q_ddot[k], p.q_dddot[k]];
+            let mut tau_d = [[0.0; JOINTS]; 3];
             for a in 0..JOINTS {
-                self.states[k][a] = th[a][0];
-                self.states[k][JOINTS + a] = th[a][1];
-                let j = if k == 0 { 0 } else { k - 1 };
-                let tau = x[j * JOINTS + a];
-                let before = if j == 0 {
-                    p.tau_prev[a]
-                } else {
-                    x[(j - 1) * JOINTS + a]
-                };
-                let rate = (tau - before) / DT;
+                let rate = (tau[a] - before[a]) / DT;
                 let (As, Bs, Gs) = (&A_STAR[a], &B_STAR[a], &G_STAR[a]);
-                let Q = [p.q[k][a], p.q_dot[k][a]];
-                let Qd = [p.q_dot[k][a], p.q_ddot[k][a]];
-                let Qdd = [p.q_ddot[k][a], p.q_dddot[k][a]];
-                let s = th[a];
+                let Q = [q[0][a], q[1][a]];
+                let Qd = [q[1][a], q[2][a]];
+                let Qdd = [q[2][a], q[3][a]];
+                let s = [th[0][a], th[1][a]];
                 let sd = [
                     s[1],
-                    As[1][0] * s[0] + As[1][1] * s[1] + Bs[1] * tau + Gs[1][0] * Q[0]
+                    As[1][0] * s[0] + As[1][1] * s[1] + Bs[1] * tau[a] + Gs[1][0] * Q[0]
                         + Gs[1][1] * Q[1],
                 ];
                 let sdd = [
@@ -1511,22 +1510,20 @@ impl Solver {
                         + Gs[1][1] * Qd[1],
                 ];
                 let (K, D) = (STIFFNESS[a], DAMPING[a]);
-                self.tau_d[k][a] = K * (s[0] - Q[0]) + D * (s[1] - Q[1]);
-                self.tau_d_dot[k][a] = K * (sd[0] - Qd[0]) + D * (sd[1] - Qd[1]);
-                self.tau_d_ddot[k][a] = K * (sdd[0] - Qdd[0]) + D * (sdd[1] - Qdd[1]);
+                tau_d[0][a] = K * (s[0] - Q[0]) + D * (s[1] - Q[1]);
+                tau_d[1][a] = K * (sd[0] - Qd[0]) + D * (sd[1] - Qd[1]);
+                tau_d[2][a] = K * (sdd[0] - Qdd[0]) + D * (sdd[1] - Qdd[1]);
             }
+            [self.tau_d[k], self.tau_d_dot[k], self.tau_d_ddot[k]] = tau_d;
             if k < STEPS {
+                let (s, tau) = (th, plan[k]);
                 for a in 0..JOINTS {
                     let (Ad, Bd, Ed) = (&A_D[a], &B_D[a], &E_D[a]);
-                    let s = th[a];
-                    let tau = x[k * JOINTS + a];
-                    let Q = [p.q[k][a], p.q_dot[k][a]];
-                    th[a] = [
-                        Ad[0][0] * s[0] + Ad[0][1] * s[1] + Bd[0] * tau + Ed[0][0] * Q[0]
-                            + Ed[0][1] * Q[1],
-                        Ad[1][0] * s[0] + Ad[1][1] * s[1] + Bd[1] * tau + Ed[1][0] * Q[0]
-                            + Ed[1][1] * Q[1],
-                    ];
+                    let Q = [q[0][a], q[1][a]];
+                    th[0][a] = Ad[0][0] * s[0][a] + Ad[0][1] * s[1][a] + Bd[0] * tau[a]
+                        + Ed[0][0] * Q[0] + Ed[0][1] * Q[1];
+                    th[1][a] = Ad[1][0] * s[0][a] + Ad[1][1] * s[1][a] + Bd[1] * tau[a]
+                        + Ed[1][0] * Q[0] + Ed[1][1] * Q[1];
                 }
             }
         }
