@@ -871,10 +871,10 @@ impl Solver {
             return false;
         };
         let Me = &self.M[start[STEPS - 1]];
+        let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
+        let mut Pr = [[0.0; JOINTS]; JOINTS];
         for j in (0..STEPS).rev() {
             let m1 = STEPS - 1 - j;
-            let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
-            let mut Pr = [[0.0; JOINTS]; JOINTS];
             for a in 0..JOINTS {
                 for o in 0..3 {
                     let sa = SIGMA[m1][o][a];
