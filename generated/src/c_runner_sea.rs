@@ -865,11 +865,6 @@ impl Solver {
             }
             f[j * JOINTS..][..JOINTS].copy_from_slice(&acc);
         }
-        let Ok(Hb) = <&mut [[[f64; JOINTS]; STEPS]; VARIABLES]>::try_from(
-            H.as_chunks_mut::<JOINTS>().0.as_chunks_mut::<STEPS>().0,
-        ) else {
-            return false;
-        };
         let Me = &self.M[start[STEPS - 1]];
         let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
         let mut Pr = [[0.0; JOINTS]; JOINTS];
@@ -888,19 +883,19 @@ impl Solver {
                 let m2 = STEPS - 1 - i;
                 let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
                 for a in 0..JOINTS {
-                    let r = j * JOINTS + a;
+                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
                             + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
                     if j + 1 < STEPS {
-                        let next = &Hb[r + JOINTS][i + 1];
+                        let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
                             h[b] += next[b];
                         }
                     }
-                    Hb[r][i] = h;
+                    H[row..row + JOINTS].copy_from_slice(&h);
                 }
             }
             for w in j..STEPS - 1 {
@@ -919,7 +914,8 @@ impl Solver {
                 for i in 0..=j {
                     let sb = &SIGMA[w - i];
                     for a in 0..JOINTS {
-                        let row = &mut Hb[j * JOINTS + a][i];
+                        let row = &mut H[(j * JOINTS + a) * VARIABLES
+                            + i * JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
                             row[b]
                                 += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]

@@ -927,14 +927,6 @@ fn emit_condense() -> TokenStream {
             // (or a switch's difference) is shared by the blocks of a block row, Pr is the
             // theta_dot term as a fourth (diagonal) one, and a block's row is a contiguous sum
             // over b.
-            // Hb[r][i] is row r = j n + a of H_j,i: indexed by arrays of the problem's sizes,
-            // the blocks need no bounds checks.
-            let Ok(Hb) = <&mut [[[f64; JOINTS]; STEPS]; VARIABLES]>::try_from(
-                H.as_chunks_mut::<JOINTS>().0.as_chunks_mut::<STEPS>().0,
-            ) else {
-                // Never: VARIABLES = STEPS JOINTS.
-                return false;
-            };
             let Me = &self.M[start[STEPS - 1]];
             let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
             let mut Pr = [[0.0; JOINTS]; JOINTS];
@@ -953,7 +945,7 @@ fn emit_condense() -> TokenStream {
                     let m2 = STEPS - 1 - i;
                     let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
                     for a in 0..JOINTS {
-                        let r = j * JOINTS + a;
+                        let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                         let mut h = [0.0; JOINTS];
                         for b in 0..JOINTS {
                             h[b] = P[0][a][b] * sb[0][b]
@@ -962,12 +954,12 @@ fn emit_condense() -> TokenStream {
                                 + Pr[a][b] * rb[b];
                         }
                         if j + 1 < STEPS {
-                            let next = &Hb[r + JOINTS][i + 1];
+                            let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
                             for b in 0..JOINTS {
                                 h[b] += next[b];
                             }
                         }
-                        Hb[r][i] = h;
+                        H[row..row + JOINTS].copy_from_slice(&h);
                     }
                 }
                 for w in j..STEPS - 1 {
@@ -987,7 +979,7 @@ fn emit_condense() -> TokenStream {
                     for i in 0..=j {
                         let sb = &SIGMA[w - i];
                         for a in 0..JOINTS {
-                            let row = &mut Hb[j * JOINTS + a][i];
+                            let row = &mut H[(j * JOINTS + a) * VARIABLES + i * JOINTS..][..JOINTS];
                             for b in 0..JOINTS {
                                 row[b] += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b] + P[2][a][b] * sb[2][b];
                             }
