@@ -928,6 +928,8 @@ fn emit_condense() -> TokenStream {
             // theta_dot term as a fourth (diagonal) one, and a block's row is a contiguous sum
             // over b.
             let Me = &self.M[start[STEPS - 1]];
+            // Set up once and rewritten per block row: every entry of P, Pr's diagonal (its other
+            // entries stay zero).
             let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
             let mut Pr = [[0.0; JOINTS]; JOINTS];
             for j in (0..STEPS).rev() {
