@@ -879,23 +879,25 @@ impl Solver {
                 }
                 Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
             }
+            let (upper, lower) = H.split_at_mut((j + 1) * JOINTS * VARIABLES);
+            let rows = &mut upper.as_chunks_mut::<VARIABLES>().0[j * JOINTS..];
+            let below = lower.as_chunks::<VARIABLES>().0;
             for i in 0..=j {
                 let m2 = STEPS - 1 - i;
                 let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
                 for a in 0..JOINTS {
-                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
                             + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
-                    if j + 1 < STEPS {
-                        let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
+                    if let Some(next) = below.get(a) {
+                        let next = &next[(i + 1) * JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
                             h[b] += next[b];
                         }
                     }
-                    H[row..row + JOINTS].copy_from_slice(&h);
+                    rows[a][i * JOINTS..][..JOINTS].copy_from_slice(&h);
                 }
             }
             for w in j..STEPS - 1 {
@@ -914,8 +916,7 @@ impl Solver {
                 for i in 0..=j {
                     let sb = &SIGMA[w - i];
                     for a in 0..JOINTS {
-                        let row = &mut H[(j * JOINTS + a) * VARIABLES
-                            + i * JOINTS..][..JOINTS];
+                        let row = &mut rows[a][i * JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
                             row[b]
                                 += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
