@@ -1086,8 +1086,9 @@ pub struct Solver {
     X: [[f64; JOINTS]; CONTACT_WRENCHES],
     /// The task map of eq. 22 without [K, D]: W_T = T tau_hat (TASK_DIM x JOINTS).
     T: [[f64; JOINTS]; TASK_DIM],
-    /// Free motor response (plan = 0) Theta_k, stages 0..N.
-    theta_free: [[[f64; 2]; JOINTS]; STEPS + 1],
+    /// Free motor response (plan = 0) Theta_k, stages 0..N: the positions of every
+    /// joint, then their velocities (the joints side by side, in vector lanes).
+    theta_free: [[[f64; JOINTS]; 2]; STEPS + 1],
     /// Free tau_hat, tau_hat_dot, tau_hat_ddot at stages 1..N.
     tau_free: [[[f64; JOINTS]; 3]; STEPS],
     /// Free theta_dot at stages 1..N.
@@ -1141,7 +1142,7 @@ impl Solver {
             kernel,
             X: [[0.0; JOINTS]; CONTACT_WRENCHES],
             T: [[0.0; JOINTS]; TASK_DIM],
-            theta_free: [[[0.0; 2]; JOINTS]; STEPS + 1],
+            theta_free: [[[0.0; JOINTS]; 2]; STEPS + 1],
             tau_free: [[[0.0; JOINTS]; 3]; STEPS],
             theta_dot_free: [[0.0; JOINTS]; STEPS],
             M: [[[[0.0; JOINTS]; JOINTS]; 3]; STEPS],
@@ -1269,29 +1270,31 @@ impl Solver {
                 }
             }
         }
-        for a in 0..JOINTS {
-            self.theta_free[0][a] = [p.theta[a], p.theta_dot[a]];
-        }
+        self.theta_free[0] = [p.theta, p.theta_dot];
         for k in 0..STEPS {
+            let (s, q, q_dot) = (self.theta_free[k], p.q[k], p.q_dot[k]);
+            let mut next = [[0.0; JOINTS]; 2];
             for a in 0..JOINTS {
-                let s = self.theta_free[k][a];
-                let Q = [p.q[k][a], p.q_dot[k][a]];
+                let Q = [q[a], q_dot[a]];
                 let (Ad, Ed) = (&A_D[a], &E_D[a]);
-                self.theta_free[k + 1][a] = [
-                    Ad[0][0] * s[0] + Ad[0][1] * s[1] + Ed[0][0] * Q[0]
-                        + Ed[0][1] * Q[1],
-                    Ad[1][0] * s[0] + Ad[1][1] * s[1] + Ed[1][0] * Q[0] + Ed[1][1] * Q[1],
-                ];
+                next[0][a] = Ad[0][0] * s[0][a] + Ad[0][1] * s[1][a] + Ed[0][0] * Q[0]
+                    + Ed[0][1] * Q[1];
+                next[1][a] = Ad[1][0] * s[0][a] + Ad[1][1] * s[1][a] + Ed[1][0] * Q[0]
+                    + Ed[1][1] * Q[1];
             }
+            self.theta_free[k + 1] = next;
         }
         for s in 0..STEPS {
             let k = s + 1;
+            let theta = self.theta_free[k];
+            let q = [p.q[k], p.q_dot[k], p.q_ddot[k], p.q_dddot[k]];
+            let mut tau = [[0.0; JOINTS]; 3];
             for a in 0..JOINTS {
-                let th = self.theta_free[k][a];
+                let th = [theta[0][a], theta[1][a]];
                 let (As, Gs) = (&A_STAR[a], &G_STAR[a]);
-                let Q = [p.q[k][a], p.q_dot[k][a]];
-                let Qd = [p.q_dot[k][a], p.q_ddot[k][a]];
-                let Qdd = [p.q_ddot[k][a], p.q_dddot[k][a]];
+                let Q = [q[0][a], q[1][a]];
+                let Qd = [q[1][a], q[2][a]];
+                let Qdd = [q[2][a], q[3][a]];
                 let thd = [
                     th[1],
                     As[1][0] * th[0] + As[1][1] * th[1] + Gs[1][0] * Q[0]
@@ -1303,11 +1306,12 @@ impl Solver {
                         + Gs[1][1] * Qd[1],
                 ];
                 let (K, D) = (STIFFNESS[a], DAMPING[a]);
-                self.tau_free[s][0][a] = K * (th[0] - Q[0]) + D * (th[1] - Q[1]);
-                self.tau_free[s][1][a] = K * (thd[0] - Qd[0]) + D * (thd[1] - Qd[1]);
-                self.tau_free[s][2][a] = K * (thdd[0] - Qdd[0]) + D * (thdd[1] - Qdd[1]);
-                self.theta_dot_free[s][a] = th[1];
+                tau[0][a] = K * (th[0] - Q[0]) + D * (th[1] - Q[1]);
+                tau[1][a] = K * (thd[0] - Qd[0]) + D * (thd[1] - Qd[1]);
+                tau[2][a] = K * (thdd[0] - Qdd[0]) + D * (thdd[1] - Qdd[1]);
             }
+            self.tau_free[s] = tau;
+            self.theta_dot_free[s] = theta[1];
         }
         for a in 0..JOINTS {
             self.tau_free[0][2][a] += SIGMA_PREV[a] * p.tau_prev[a];
@@ -1402,10 +1406,10 @@ impl Solver {
             f[j * JOINTS..][..JOINTS].copy_from_slice(&acc);
         }
         let Me = &self.M[start[STEPS - 1]];
+        let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
+        let mut Pr = [[0.0; JOINTS]; JOINTS];
         for j in (0..STEPS).rev() {
             let m1 = STEPS - 1 - j;
-            let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
-            let mut Pr = [[0.0; JOINTS]; JOINTS];
             for a in 0..JOINTS {
                 for o in 0..3 {
                     let sa = SIGMA[m1][o][a];
@@ -1415,27 +1419,29 @@ impl Solver {
                 }
                 Pr[a][a] = DT * R_THETA_DOT * RHO[m1][a];
             }
+            let (upper, lower) = H.split_at_mut((j + 1) * JOINTS * VARIABLES);
+            let rows = &mut upper.as_chunks_mut::<VARIABLES>().0[j * JOINTS..];
+            let below = lower.as_chunks::<VARIABLES>().0;
             for i in 0..=j {
                 let m2 = STEPS - 1 - i;
                 let (sb, rb) = (&SIGMA[m2], &RHO[m2]);
                 for a in 0..JOINTS {
-                    let row = (j * JOINTS + a) * VARIABLES + i * JOINTS;
                     let mut h = [0.0; JOINTS];
                     for b in 0..JOINTS {
                         h[b] = P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
                             + P[2][a][b] * sb[2][b] + Pr[a][b] * rb[b];
                     }
-                    if j + 1 < STEPS {
-                        let next = &H[row + JOINTS * VARIABLES + JOINTS..][..JOINTS];
+                    if let Some(next) = below.get(a) {
+                        let next = &next[(i + 1) * JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
                             h[b] += next[b];
                         }
                     }
-                    H[row..row + JOINTS].copy_from_slice(&h);
+                    rows[a][i * JOINTS..][..JOINTS].copy_from_slice(&h);
                 }
             }
             for w in j..STEPS - 1 {
-                if p.modes[w + 1] == p.modes[w] {
+                if start[w + 1] != w + 1 {
                     continue;
                 }
                 let (Mw, Mn) = (&self.M[start[w]], &self.M[w + 1]);
@@ -1450,8 +1456,7 @@ impl Solver {
                 for i in 0..=j {
                     let sb = &SIGMA[w - i];
                     for a in 0..JOINTS {
-                        let row = &mut H[(j * JOINTS + a) * VARIABLES
-                            + i * JOINTS..][..JOINTS];
+                        let row = &mut rows[a][i * JOINTS..][..JOINTS];
                         for b in 0..JOINTS {
                             row[b]
                                 += P[0][a][b] * sb[0][b] + P[1][a][b] * sb[1][b]
@@ -1539,31 +1544,26 @@ impl Solver {
     #[inline(always)]
     fn predict(&mut self) {
         let p = &self.params;
-        let x = &self.solution;
-        let mut th = [[0.0; 2]; JOINTS];
-        for a in 0..JOINTS {
-            th[a] = [p.theta[a], p.theta_dot[a]];
-        }
+        let (plan, _) = self.solution[..PLAN].as_chunks::<JOINTS>();
+        let mut th = [p.theta, p.theta_dot];
         for k in 0..=STEPS {
+            self.states[k][..JOINTS].copy_from_slice(&th[0]);
+            self.states[k][JOINTS..].copy_from_slice(&th[1]);
+            let j = if k == 0 { 0 } else { k - 1 };
+            let tau = plan[j];
+            let before = if j == 0 { p.tau_prev } else { plan[j - 1] };
+            let q = [p.q[k], p.q_dot[k], p.q_ddot[k], p.q_dddot[k]];
+            let mut tau_d = [[0.0; JOINTS]; 3];
             for a in 0..JOINTS {
-                self.states[k][a] = th[a][0];
-                self.states[k][JOINTS + a] = th[a][1];
-                let j = if k == 0 { 0 } else { k - 1 };
-                let tau = x[j * JOINTS + a];
-                let before = if j == 0 {
-                    p.tau_prev[a]
-                } else {
-                    x[(j - 1) * JOINTS + a]
-                };
-                let rate = (tau - before) / DT;
+                let rate = (tau[a] - before[a]) / DT;
                 let (As, Bs, Gs) = (&A_STAR[a], &B_STAR[a], &G_STAR[a]);
-                let Q = [p.q[k][a], p.q_dot[k][a]];
-                let Qd = [p.q_dot[k][a], p.q_ddot[k][a]];
-                let Qdd = [p.q_ddot[k][a], p.q_dddot[k][a]];
-                let s = th[a];
+                let Q = [q[0][a], q[1][a]];
+                let Qd = [q[1][a], q[2][a]];
+                let Qdd = [q[2][a], q[3][a]];
+                let s = [th[0][a], th[1][a]];
                 let sd = [
                     s[1],
-                    As[1][0] * s[0] + As[1][1] * s[1] + Bs[1] * tau + Gs[1][0] * Q[0]
+                    As[1][0] * s[0] + As[1][1] * s[1] + Bs[1] * tau[a] + Gs[1][0] * Q[0]
                         + Gs[1][1] * Q[1],
                 ];
                 let sdd = [
@@ -1572,22 +1572,20 @@ impl Solver {
                         + Gs[1][1] * Qd[1],
                 ];
                 let (K, D) = (STIFFNESS[a], DAMPING[a]);
-                self.tau_d[k][a] = K * (s[0] - Q[0]) + D * (s[1] - Q[1]);
-                self.tau_d_dot[k][a] = K * (sd[0] - Qd[0]) + D * (sd[1] - Qd[1]);
-                self.tau_d_ddot[k][a] = K * (sdd[0] - Qdd[0]) + D * (sdd[1] - Qdd[1]);
+                tau_d[0][a] = K * (s[0] - Q[0]) + D * (s[1] - Q[1]);
+                tau_d[1][a] = K * (sd[0] - Qd[0]) + D * (sd[1] - Qd[1]);
+                tau_d[2][a] = K * (sdd[0] - Qdd[0]) + D * (sdd[1] - Qdd[1]);
             }
+            [self.tau_d[k], self.tau_d_dot[k], self.tau_d_ddot[k]] = tau_d;
             if k < STEPS {
+                let (s, tau) = (th, plan[k]);
                 for a in 0..JOINTS {
                     let (Ad, Bd, Ed) = (&A_D[a], &B_D[a], &E_D[a]);
-                    let s = th[a];
-                    let tau = x[k * JOINTS + a];
-                    let Q = [p.q[k][a], p.q_dot[k][a]];
-                    th[a] = [
-                        Ad[0][0] * s[0] + Ad[0][1] * s[1] + Bd[0] * tau + Ed[0][0] * Q[0]
-                            + Ed[0][1] * Q[1],
-                        Ad[1][0] * s[0] + Ad[1][1] * s[1] + Bd[1] * tau + Ed[1][0] * Q[0]
-                            + Ed[1][1] * Q[1],
-                    ];
+                    let Q = [q[0][a], q[1][a]];
+                    th[0][a] = Ad[0][0] * s[0][a] + Ad[0][1] * s[1][a] + Bd[0] * tau[a]
+                        + Ed[0][0] * Q[0] + Ed[0][1] * Q[1];
+                    th[1][a] = Ad[1][0] * s[0][a] + Ad[1][1] * s[1][a] + Bd[1] * tau[a]
+                        + Ed[1][0] * Q[0] + Ed[1][1] * Q[1];
                 }
             }
         }
