@@ -1677,7 +1677,8 @@ mod tests {
 // The blocked warm start's kernels (a separate file, after the dispatch! macro they use).
 mod blocked;
 pub(crate) use blocked::{
-    block_reflect, forward_solve_four, member_reflection, reflect_four, reflect_range,
+    block_reflect, forward_solve_four, lanes_to_columns, member_reflection, reflect_four,
+    reflect_range,
 };
 
 // The branch-free scans of validation and of the violation check (a separate file, as above).

@@ -14,9 +14,9 @@
 use super::linalg::{
     Factor, axpy, back_solve, back_substitute, block_reflect, bounds_violated, cholesky_checked,
     cholesky_inverse, combine_rows, dot, dot4, forward_solve, forward_solve_four, householder_rows,
-    invert_factor, lower_finite, lower_row_norm, member_reflection, reflect_four, reflect_range,
-    reversed_row_norm, rotate, row_norms, row_products, row_squares, row_values, rows_times,
-    rows_violated, scaled_square, sides_scan, two_rows, violates, working_set_solve,
+    invert_factor, lanes_to_columns, lower_finite, lower_row_norm, member_reflection, reflect_four,
+    reflect_range, reversed_row_norm, rotate, row_norms, row_products, row_squares, row_values,
+    rows_times, rows_violated, scaled_square, sides_scan, two_rows, violates, working_set_solve,
 };
 use super::storage::{QpData, QpDataRef, Storage, Work};
 use super::{
@@ -782,6 +782,9 @@ impl Kernel<'_> {
         }
     }
 
+    /// Inlined: the start's member scans ([`Self::next_member`], [`Self::blockable`]) ask
+    /// for it a few times per member, where the call cost more than the two loads.
+    #[inline(always)]
     fn sides(&self, c: usize) -> (f64, f64) {
         if c < self.n {
             (self.lb[c], self.ub[c])
@@ -1772,12 +1775,7 @@ impl Kernel<'_> {
             }
             let ends = &self.w.fold[..q.min(self.w.fold.len())];
             reflect_four(self.w.R, ld, q, &self.w.z[..q], ends, G, nw);
-            for r in 0..g {
-                let col = &mut self.w.R[(q + r) * ld..(q + r) * ld + nw];
-                for (cv, gt) in col.iter_mut().zip(G.chunks_exact(4)) {
-                    *cv = gt[r];
-                }
-            }
+            lanes_to_columns(G, g, self.w.R, ld, q, nw);
             for (r, &(c, side)) in group[..g].iter().enumerate() {
                 let p = self.q;
                 if q + r != p {

@@ -168,6 +168,46 @@ fn forward_solve_four_in<M: Arith>(U: &[f64], n: usize, G: &mut [f64]) {
 }
 
 dispatch! {
+    /// Copies the first `g` lanes of the interleaved `G` (entry t of lane r at 4 t + r, as
+    /// [`forward_solve_four`] leaves them) into the columns q..q + g of `R` (row stride
+    /// `ld`), entries 0..nw: a group of four as one 4 x 4 transpose per four entries (in the
+    /// AVX2 copy four loads, the shuffles and four stores) instead of a strided gather per
+    /// column.
+    fn lanes_to_columns / lanes_to_columns_fused(G: &[f64], g: usize, R: &mut [f64], ld: usize, q: usize, nw: usize) = lanes_to_columns_in;
+}
+
+#[inline(always)]
+fn lanes_to_columns_in<M: Arith>(
+    G: &[f64],
+    g: usize,
+    R: &mut [f64],
+    ld: usize,
+    q: usize,
+    nw: usize,
+) {
+    let G = &G[..4 * nw];
+    if g == 4 {
+        let (c0, rest) = R[q * ld..].split_at_mut(ld);
+        let (c1, rest) = rest.split_at_mut(ld);
+        let (c2, c3) = rest.split_at_mut(ld);
+        let cols = c0[..nw].iter_mut().zip(&mut c1[..nw]).zip(&mut c2[..nw]);
+        for ((((a, b), c), d), gt) in cols.zip(&mut c3[..nw]).zip(G.chunks_exact(4)) {
+            *a = gt[0];
+            *b = gt[1];
+            *c = gt[2];
+            *d = gt[3];
+        }
+        return;
+    }
+    for r in 0..g {
+        let col = &mut R[(q + r) * ld..(q + r) * ld + nw];
+        for (cv, gt) in col.iter_mut().zip(G.chunks_exact(4)) {
+            *cv = gt[r];
+        }
+    }
+}
+
+dispatch! {
     /// Applies the reflections H_k of `V` (module docs; weights `tau`) for k in from..to to one
     /// vector g in turn (g = H_k g), or from the last back with `backward`: the forward pass
     /// leaves H_{to-1} .. H_from g, the backward one H_from .. H_{to-1} g. v_k is zero from
@@ -623,6 +663,35 @@ mod tests {
                     }
                 }
                 assert_four_solves(&U, n, G, plain);
+            }
+        }
+    }
+
+    /// Lane r of G lands in column q + r of R (entries 0..nw) for every group size, in both
+    /// copies; the rest of R (other columns, entries past nw) stays as it was.
+    #[test]
+    fn lanes_to_columns_transposes_the_group() {
+        let (ld, q) = (11, 2);
+        for nw in [0, 1, 3, 4, 5, 9, 11] {
+            for g in 1..=4 {
+                for plain in [true, false] {
+                    let G: std::vec::Vec<f64> = (0..4 * nw).map(|k| k as f64 + 0.5).collect();
+                    let mut R = std::vec![-1.0; 7 * ld];
+                    if plain {
+                        lanes_to_columns_in::<Plain>(&G, g, &mut R, ld, q, nw);
+                    } else {
+                        lanes_to_columns(&G, g, &mut R, ld, q, nw);
+                    }
+                    for (k, v) in R.iter().enumerate() {
+                        let (c, t) = (k / ld, k % ld);
+                        let want = if c >= q && c < q + g && t < nw {
+                            G[4 * t + c - q]
+                        } else {
+                            -1.0
+                        };
+                        assert_eq!(*v, want, "nw {nw} g {g} column {c} entry {t}");
+                    }
+                }
             }
         }
     }
