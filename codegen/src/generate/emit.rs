@@ -266,6 +266,21 @@ fn emit_joint_tables(spec: &Spec, tables: &[JointTables]) -> TokenStream {
             }
             t
         };
+        /// TORQUE_ROW_SQ[a][s] = ROW_SQ[s][1][a], joint-major: the stages of a joint side by
+        /// side, for the contact rows' |a|^2 of every stage at once (evaluated at compile time).
+        const TORQUE_ROW_SQ: [[f64; STEPS]; JOINTS] = {
+            let mut t = [[0.0; STEPS]; JOINTS];
+            let mut a = 0;
+            while a < JOINTS {
+                let mut s = 0;
+                while s < STEPS {
+                    t[a][s] = ROW_SQ[s][1][a];
+                    s += 1;
+                }
+                a += 1;
+            }
+            t
+        };
         /// d tau_hat_ddot_1 / d tau_-1: the last applied torque enters the first rate (eq. 33).
         const SIGMA_PREV: [f64; JOINTS] = #sigma_prev;
     }
@@ -592,6 +607,9 @@ fn emit_solver() -> TokenStream {
             /// dt T' G_o,k T: stage weights of the three task terms, written at the first stage
             /// of every run of equal contact modes (the other stages of a run share it).
             M: [[[[f64; JOINTS]; JOINTS]; 3]; STEPS],
+            /// M_w - M_w+1 at every stage w after which the contact modes switch (the other
+            /// entries are stale): the mode-switch terms of the H recursion.
+            M_switch: [[[[f64; JOINTS]; JOINTS]; 3]; STEPS],
             /// dt T' G_o,k (T tau_free - W_o,k).
             v: [[[f64; JOINTS]; 3]; STEPS],
             /// Constant of the objective.
@@ -650,6 +668,7 @@ fn emit_solver() -> TokenStream {
                     tau_free: [[[0.0; JOINTS]; 3]; STEPS],
                     theta_dot_free: [[0.0; JOINTS]; STEPS],
                     M: [[[[0.0; JOINTS]; JOINTS]; 3]; STEPS],
+                    M_switch: [[[[0.0; JOINTS]; JOINTS]; 3]; STEPS],
                     v: [[[0.0; JOINTS]; 3]; STEPS],
                     c: 0.0,
                     states: [[0.0; 2 * JOINTS]; STEPS + 1],
@@ -1014,6 +1033,21 @@ fn emit_condense() -> TokenStream {
             // theta_dot term as a fourth (diagonal) one, and a block's row is a contiguous sum
             // over b.
             let Me = &self.M[start[STEPS - 1]];
+            // The modes switch after stage w when stage w + 1 starts a run: its difference once,
+            // for every block row j <= w.
+            for w in 0..STEPS - 1 {
+                if start[w + 1] != w + 1 {
+                    continue;
+                }
+                let (Mw, Mn, Ms) = (&self.M[start[w]], &self.M[w + 1], &mut self.M_switch[w]);
+                for o in 0..3 {
+                    for a in 0..JOINTS {
+                        for b in 0..JOINTS {
+                            Ms[o][a][b] = Mw[o][a][b] - Mn[o][a][b];
+                        }
+                    }
+                }
+            }
             // Set up once and rewritten per block row: every entry of P, Pr's diagonal (its other
             // entries stay zero).
             let mut P = [[[0.0; JOINTS]; JOINTS]; 3];
@@ -1056,16 +1090,15 @@ fn emit_condense() -> TokenStream {
                     }
                 }
                 for w in j..STEPS - 1 {
-                    // The modes switch after stage w when stage w + 1 starts a run.
                     if start[w + 1] != w + 1 {
                         continue;
                     }
-                    let (Mw, Mn) = (&self.M[start[w]], &self.M[w + 1]);
+                    let Ms = &self.M_switch[w];
                     for o in 0..3 {
                         for a in 0..JOINTS {
                             let sa = SIGMA[w - j][o][a];
                             for b in 0..JOINTS {
-                                P[o][a][b] = sa * (Mw[o][a][b] - Mn[o][a][b]);
+                                P[o][a][b] = sa * Ms[o][a][b];
                             }
                         }
                     }
@@ -1114,6 +1147,29 @@ fn emit_condense() -> TokenStream {
                 }
             }
             self.rows.d = d;
+            // d' tau_free and |a|^2 = sum_a d[a]^2 ROW_SQ[s][1][a] of every contact row at
+            // every stage, the stages in the vector lanes (each sum in joint order).
+            let mut tau = [[0.0; STEPS]; JOINTS];
+            for s in 0..STEPS {
+                for a in 0..JOINTS {
+                    tau[a][s] = self.tau_free[s][0][a];
+                }
+            }
+            let mut free = [[[0.0; STEPS]; CONTACT_ROWS]; CONTACTS];
+            let mut norm2 = [[[0.0; STEPS]; CONTACT_ROWS]; CONTACTS];
+            for i in 0..CONTACTS {
+                for q in 0..CONTACT_ROWS {
+                    let (free, norm2) = (&mut free[i][q], &mut norm2[i][q]);
+                    for a in 0..JOINTS {
+                        let (da, ta, sa) = (d[i][q][a], &tau[a], &TORQUE_ROW_SQ[a]);
+                        let d2 = da * da;
+                        for s in 0..STEPS {
+                            free[s] += da * ta[s];
+                            norm2[s] += d2 * sa[s];
+                        }
+                    }
+                }
+            }
             // Rows of stage k = s + 1: motor velocity (eq. 6), joint torque, contacts (eq. 3).
             for s in 0..STEPS {
                 let base = s * ROWS_PER_STAGE;
@@ -1132,16 +1188,6 @@ fn emit_condense() -> TokenStream {
                 for i in 0..CONTACTS {
                     let active = p.modes[s][i] == ContactMode::Balancing;
                     self.rows.active[s][i] = active;
-                    // d' tau_free and |a|^2 of the contact's rows side by side (each sum in
-                    // joint order, the rows in the vector lanes).
-                    let (mut free, mut norm2) = ([0.0; CONTACT_ROWS], [0.0; CONTACT_ROWS]);
-                    for a in 0..JOINTS {
-                        for q in 0..CONTACT_ROWS {
-                            let da = d[i][q][a];
-                            free[q] += da * tau[a];
-                            norm2[q] += da * da * ROW_SQ[s][1][a];
-                        }
-                    }
                     for q in 0..CONTACT_ROWS {
                         let r = base + 2 * JOINTS + i * CONTACT_ROWS + q;
                         if !active {
@@ -1151,9 +1197,9 @@ fn emit_condense() -> TokenStream {
                             u[r] = f64::INFINITY;
                             continue;
                         }
-                        sq[r] = norm2[q];
-                        l[r] = CONTACT_ROW_LO[i][q] - free[q];
-                        u[r] = CONTACT_ROW_HI[i][q] - free[q];
+                        sq[r] = norm2[i][q][s];
+                        l[r] = CONTACT_ROW_LO[i][q] - free[i][q][s];
+                        u[r] = CONTACT_ROW_HI[i][q] - free[i][q][s];
                     }
                 }
             }
