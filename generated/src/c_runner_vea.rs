@@ -526,6 +526,9 @@ pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, WORKING>>;
 pub struct Rows {
     /// d of every contact row (as written by `condense`).
     d: [[[f64; JOINTS]; CONTACT_ROWS]; CONTACTS],
+    /// d_by_joint[i][a][q] = d[i][q][a]: the rows of a contact side by side (vector
+    /// lanes) in the products.
+    d_by_joint: [[[f64; CONTACT_ROWS]; JOINTS]; CONTACTS],
     /// Contact i is in balancing mode at stage s (else its rows are zero).
     active: [[bool; CONTACTS]; STEPS],
 }
@@ -625,11 +628,11 @@ impl Rows {
             out.fill(f64::NAN);
             return;
         };
+        let (blocks, _) = x.as_chunks::<JOINTS>();
         for s in 0..STEPS {
             let (mut v, mut t) = ([0.0; JOINTS], [0.0; JOINTS]);
             for j in 0..=s {
-                let (rh, sg) = (&RHO[s - j], &SIGMA[s - j][0]);
-                let xj = &x[j * JOINTS..][..JOINTS];
+                let (rh, sg, xj) = (&RHO[s - j], &SIGMA[s - j][0], &blocks[j]);
                 for a in 0..JOINTS {
                     v[a] += rh[a] * xj[a];
                     t[a] += sg[a] * xj[a];
@@ -641,8 +644,9 @@ impl Rows {
             for i in 0..CONTACTS {
                 let mut acc = [0.0; CONTACT_ROWS];
                 for a in 0..JOINTS {
+                    let da = &self.d_by_joint[i][a];
                     for q in 0..CONTACT_ROWS {
-                        acc[q] += self.d[i][q][a] * t[a];
+                        acc[q] += da[q] * t[a];
                     }
                 }
                 for q in 0..CONTACT_ROWS {
@@ -736,6 +740,7 @@ impl Solver {
             tau_d_ddot: [[0.0; JOINTS]; STEPS + 1],
             rows: Rows {
                 d: [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS],
+                d_by_joint: [[[0.0; CONTACT_ROWS]; JOINTS]; CONTACTS],
                 active: [[false; CONTACTS]; STEPS],
             },
             solution: [0.0; PLAN + SLACKS],
@@ -1097,6 +1102,13 @@ impl Solver {
             }
         }
         self.rows.d = d;
+        for i in 0..CONTACTS {
+            for q in 0..CONTACT_ROWS {
+                for a in 0..JOINTS {
+                    self.rows.d_by_joint[i][a][q] = d[i][q][a];
+                }
+            }
+        }
         let mut tau = [[0.0; STEPS]; JOINTS];
         for s in 0..STEPS {
             for a in 0..JOINTS {
