@@ -526,9 +526,6 @@ pub type Kernel = qp::QpSolver<qp::ArrayStorage<VARIABLES, ROWS, WORKING>>;
 pub struct Rows {
     /// d of every contact row (as written by `condense`).
     d: [[[f64; JOINTS]; CONTACT_ROWS]; CONTACTS],
-    /// d_by_joint[i][a][q] = d[i][q][a]: the rows of a contact side by side (vector
-    /// lanes) in the products.
-    d_by_joint: [[[f64; CONTACT_ROWS]; JOINTS]; CONTACTS],
     /// Contact i is in balancing mode at stage s (else its rows are zero).
     active: [[bool; CONTACTS]; STEPS],
 }
@@ -644,9 +641,8 @@ impl Rows {
             for i in 0..CONTACTS {
                 let mut acc = [0.0; CONTACT_ROWS];
                 for a in 0..JOINTS {
-                    let da = &self.d_by_joint[i][a];
                     for q in 0..CONTACT_ROWS {
-                        acc[q] += da[q] * t[a];
+                        acc[q] += self.d[i][q][a] * t[a];
                     }
                 }
                 for q in 0..CONTACT_ROWS {
@@ -740,7 +736,6 @@ impl Solver {
             tau_d_ddot: [[0.0; JOINTS]; STEPS + 1],
             rows: Rows {
                 d: [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS],
-                d_by_joint: [[[0.0; CONTACT_ROWS]; JOINTS]; CONTACTS],
                 active: [[false; CONTACTS]; STEPS],
             },
             solution: [0.0; PLAN + SLACKS],
@@ -1102,13 +1097,6 @@ impl Solver {
             }
         }
         self.rows.d = d;
-        for i in 0..CONTACTS {
-            for q in 0..CONTACT_ROWS {
-                for a in 0..JOINTS {
-                    self.rows.d_by_joint[i][a][q] = d[i][q][a];
-                }
-            }
-        }
         let mut tau = [[0.0; STEPS]; JOINTS];
         for s in 0..STEPS {
             for a in 0..JOINTS {

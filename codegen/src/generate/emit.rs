@@ -459,9 +459,6 @@ fn emit_solver() -> TokenStream {
         pub struct Rows {
             /// d of every contact row (as written by `condense`).
             d: [[[f64; JOINTS]; CONTACT_ROWS]; CONTACTS],
-            /// d_by_joint[i][a][q] = d[i][q][a]: the rows of a contact side by side (vector
-            /// lanes) in the products.
-            d_by_joint: [[[f64; CONTACT_ROWS]; JOINTS]; CONTACTS],
             /// Contact i is in balancing mode at stage s (else its rows are zero).
             active: [[bool; CONTACTS]; STEPS],
         }
@@ -577,9 +574,8 @@ fn emit_solver() -> TokenStream {
                         // The contact's rows side by side, each sum in joint order.
                         let mut acc = [0.0; CONTACT_ROWS];
                         for a in 0..JOINTS {
-                            let da = &self.d_by_joint[i][a];
                             for q in 0..CONTACT_ROWS {
-                                acc[q] += da[q] * t[a];
+                                acc[q] += self.d[i][q][a] * t[a];
                             }
                         }
                         for q in 0..CONTACT_ROWS {
@@ -682,7 +678,6 @@ fn emit_solver() -> TokenStream {
                     tau_d_ddot: [[0.0; JOINTS]; STEPS + 1],
                     rows: Rows {
                         d: [[[0.0; JOINTS]; CONTACT_ROWS]; CONTACTS],
-                        d_by_joint: [[[0.0; CONTACT_ROWS]; JOINTS]; CONTACTS],
                         active: [[false; CONTACTS]; STEPS],
                     },
                     solution: [0.0; PLAN + SLACKS],
@@ -1153,13 +1148,6 @@ fn emit_condense() -> TokenStream {
                 }
             }
             self.rows.d = d;
-            for i in 0..CONTACTS {
-                for q in 0..CONTACT_ROWS {
-                    for a in 0..JOINTS {
-                        self.rows.d_by_joint[i][a][q] = d[i][q][a];
-                    }
-                }
-            }
             // d' tau_free and |a|^2 = sum_a d[a]^2 ROW_SQ[s][1][a] of every contact row at
             // every stage, the stages in the vector lanes (each sum in joint order).
             let mut tau = [[0.0; STEPS]; JOINTS];
