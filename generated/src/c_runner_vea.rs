@@ -540,9 +540,9 @@ impl qp::RowProducts for Rows {
         true
     }
     /// Contact row (i, q) of stage s (eq. 3): block j is d[i][q] times the joint
-    /// torque coefficients SIGMA[s - j][0] at lag s - j (the product `condense`
-    /// stored before the rows were written on demand); zero while contact i is not
-    /// in balancing mode at stage s.
+    /// torque coefficients SIGMA[s - j][0] at lag s - j, the same products as
+    /// [`Self::write_rows`]; zero while contact i is not in balancing mode at
+    /// stage s.
     fn write_row(&self, r: usize, row: &mut [f64]) {
         let (s, k) = (r / ROWS_PER_STAGE, r % ROWS_PER_STAGE);
         let (Some(c), Some(active)) = (k.checked_sub(2 * JOINTS), self.active.get(s))
